@@ -92,7 +92,8 @@ class SolverOptions:
     method : ``"quasi-newton"``, ``"newton"`` or ``"fire"``; None picks the model's
         default (quasi-Newton for the spring network, Newton for the continuum).
     force_tol : tolerance on every node's force, in units of the model's force scale
-        (u_l/<l0> for springs; paper 1e-12).
+        (u_l/<l0> for springs, paper 1e-12; mu h^2 for the continuum, 1e-10: its
+        round-off floor is near 2e-12). None: the model's default.
     max_time : wall-clock limit per equilibrium (s).
     max_iterations : per equilibrium (None: the method's default).
     max_step : cap on any node's displacement in one Newton-type iteration, in units of
@@ -100,7 +101,7 @@ class SolverOptions:
     """
 
     method: str | None = None
-    force_tol: float = 1e-12
+    force_tol: float | None = None
     max_time: float = 600.0
     max_iterations: int | None = None
     max_step: float = 0.5
@@ -110,7 +111,7 @@ class SolverOptions:
             raise ValueError(f"max_step = {self.max_step!r} <l0>: must be > 0")
         if self.method is not None and self.method not in METHODS:
             raise ValueError(f"solver = {self.method!r}: allowed values are {', '.join(METHODS)}")
-        if not (0 < self.force_tol < 1):
+        if self.force_tol is not None and not (0 < self.force_tol < 1):
             raise ValueError(f"force_tol = {self.force_tol!r}: allowed range (0, 1)")
 
 
@@ -323,6 +324,8 @@ def run_curve(
     built = model.build(mesh, spec)
     if solver.method is None:
         solver = replace(solver, method=model.default_solver)
+    if solver.force_tol is None:
+        solver = replace(solver, force_tol=model.default_force_tol)
     ordering = fill_reducing_ordering(mesh.nodes, mesh.edges)
     sweep = _Sweep(
         built,

@@ -118,9 +118,9 @@ def add_args(p: argparse.ArgumentParser) -> None:
         default=None,
         help="minimiser (default: quasi-newton for springs, newton for continuum)",
     )
-    g.add_argument("--force-tol", type=float, default=1e-12,
+    g.add_argument("--force-tol", type=float, default=None,
                    help="force tolerance in units of the model's force scale "
-                   "(springs: u_l/<l0>, continuum: mu h^2; default 1e-12)")  # fmt: skip
+                   "(springs: u_l/<l0>, default 1e-12; continuum: mu h^2, 1e-10)")  # fmt: skip
     g.add_argument(
         "--jobs", type=int, default=None, help="processes per mesh (default: cores, at most 4)"
     )

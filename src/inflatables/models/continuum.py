@@ -48,6 +48,7 @@ class ContinuumModel:
             raise ValueError(f"order = {self.order!r}: allowed values are 1 and 2")
 
     default_solver = "newton"  # the Hessian is accurate; quasi-Newton needs more passes
+    default_force_tol = 1e-10  # x mu h^2; the round-off floor of the forces is near 2e-12
 
     @property
     def name(self) -> str:

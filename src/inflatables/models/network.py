@@ -54,6 +54,7 @@ class SpringModel:
 
     name = "springs"
     default_solver = "quasi-newton"
+    default_force_tol = 1e-12  # x u_l / <l0>, the paper's criterion
     mesh_options = {"order": 1, "symmetry": "full"}
 
     def __post_init__(self) -> None:

@@ -25,6 +25,9 @@ from .linear import Cholesky, NotPositiveDefinite
 from .linesearch import backtrack, step_cap
 from .result import MinimizeResult, max_node_force, stop_reason
 
+#: Iterations without halving the largest force after which Newton gives up.
+STALL = 25
+
 
 def newton_minimize(
     energy,
@@ -56,7 +59,14 @@ def newton_minimize(
     mu_rel = 0.0
     stats = {"factorizations": 0, "evaluations": 1, "shifted": 0, "t_hessian": 0.0, "t_solve": 0.0}
     it, message = 0, "converged"
+    best, since_best = fmax, 0
     while fmax >= force_tol:
+        if since_best >= STALL:
+            message = (
+                f"stagnated: the largest force has not halved in {STALL} iterations "
+                f"(at {fmax:.3e} N; a tolerance below the round-off floor?)"
+            )
+            break
         message = stop_reason(fmax, it, max_iter, start, max_time, "max_iter")
         if message:
             break
@@ -96,6 +106,10 @@ def newton_minimize(
             message = "no descent step found (line search failed at every shift)"
             break
         x, e, g, fmax = x_new, e_new, g_new, f_new
+        if fmax < 0.5 * best:
+            best, since_best = fmax, 0
+        else:
+            since_best += 1
     return MinimizeResult(
         x=x,
         energy=e,
