@@ -152,6 +152,9 @@ def test_continuum_model_from_the_command_line(tmp_path):
     m = meshio.read(out / "vtu" / "inflated_01_3.447kPa.vtu")
     assert m.cells[0].type == "tetra10" and "max_principal_strain" in m.cell_data
     assert np.isclose(m.points[:, 0].min(), -m.points[:, 0].max())  # written whole
+    for name in ("strain_section.png", "strain_section_compressed.png"):
+        assert (out / name).stat().st_size > 10_000  # looked at: lambda_1 - 1 on y = 0
+    assert float(rows[1]["top1_strain_by_volume"]) <= float(rows[1]["top1_strain"]) + 1e-12
 
 
 @pytest.mark.parametrize(

@@ -170,3 +170,42 @@ def test_continuum_options_are_validated():
         ContinuumModel(friction=-1.0)
     with pytest.raises(ValueError, match="needs a mesh"):
         ContinuumModel().build(mesh_particle(TypeI(), 2.0), TypeI())
+
+
+def test_plane_section_of_the_eighth_is_the_exact_cross_section():
+    """y = 0 is a symmetry plane of the eighth: its cut is the quarter profile, whose area
+    is R H/2 - (R - t)(H/2 - t) = 26 mm^2 for r/t = 0; a cut of the mirrored whole mesh
+    through the same plane gives four times it."""
+    from inflatables.analysis import plane_section
+
+    spec = TypeI()
+    eighth = mesh_particle(spec, 2.0, order=2, symmetry="eighth")
+
+    def area(polygons):  # shoelace formula in the x-z plane
+        return sum(0.5 * abs(np.dot(q[:, 0], np.roll(q[:, 2], -1)) -
+                             np.dot(q[:, 2], np.roll(q[:, 0], -1))) for q in polygons)  # fmt: skip
+
+    polys, source = plane_section(eighth.nodes, eighth.nodes, eighth.tets, axis=1)
+    assert np.isclose(area(polys), 26.0, rtol=1e-9)
+    assert len(np.unique(source)) == len(source)
+    full = mirror_eighth(eighth)
+    polys, _ = plane_section(full.nodes, full.nodes, full.tets, axis=1)
+    assert np.isclose(area(polys), 104.0, rtol=1e-9)  # each plane face taken once
+    moved = full.nodes + np.array([0.0, 0.0, 3.0])  # current positions are what is drawn
+    polys_moved, _ = plane_section(full.nodes, moved, full.tets, axis=1)
+    assert np.allclose(np.concatenate(polys_moved)[:, 2] - np.concatenate(polys)[:, 2], 3.0)
+
+
+def test_limit_point_is_recognised_from_the_pressure_volume_path():
+    """A thin neo-Hookean balloon, p = 2 mu (t/R)(1/l - 1/l^7), has its pressure maximum at
+    l = 7^(1/6) = 1.383: approaching it, dp/dV -> 0 and the diagnosis says limit point;
+    far from it, it does not."""
+    from inflatables.protocol import _limit_diagnosis
+
+    lam = np.linspace(1.0, 1.37, 12)
+    p = 2 * 0.03 * 0.1 * (1 / lam - lam**-7)
+    v = 4 / 3 * np.pi * (10 * lam) ** 3
+    assert "a limit point" in _limit_diagnosis(list(zip(p, v, strict=True)))
+    early = _limit_diagnosis(list(zip(p[:3], v[:3], strict=True)))  # slope still 69%
+    assert "not a limit point" in early
+    assert "Too few" in _limit_diagnosis([(0.0, 1.0), (0.1, 2.0)])

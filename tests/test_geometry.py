@@ -77,3 +77,20 @@ def test_revolved_profile_volume_by_pappus():
 def test_solid_volume():
     spec = TypeI()
     assert math.isclose(spec.solid_volume(), math.pi * (100 * 10 - 64 * 6))
+
+
+def test_cap_thickness_and_cavity_corner_readings():
+    """The two readings issue 3 studies: caps of their own thickness, and a cavity corner
+    rounded with the outer fillet's radius (capped by the cavity's half-height)."""
+    thin = TypeI(cap_thickness=1.0)
+    assert math.isclose(thin.cavity_volume(), math.pi * 8**2 * 8)  # half-height 5 - 1 mm
+    assert thin.scaled(2.0).cap == 2.0
+    same = [TypeI.from_ratios(r_over_t=rt, cavity_corner="same-radius") for rt in (0, 0.5, 1, 2)]
+    assert [s.cavity_radius_corner for s in same] == [0.0, 1.0, 2.0, 3.0]
+    assert TypeI.from_ratios(r_over_t=2.0).cavity_radius_corner == 2.0  # offset: r - t
+    assert same[3].scaled(0.5).cavity_radius_corner == 1.5
+    assert same[2].cavity_volume() < TypeI.from_ratios(r_over_t=1.0).cavity_volume()
+    with pytest.raises(GeometryError, match="cap_thickness = 5 mm.*0 < cap_thickness < 5"):
+        TypeI(cap_thickness=5.0)
+    with pytest.raises(GeometryError, match="cavity_corner"):
+        TypeI(cavity_corner="round")

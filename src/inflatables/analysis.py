@@ -93,3 +93,42 @@ def principal_stretches(x: np.ndarray, cells: np.ndarray, dn: np.ndarray) -> np.
     f = np.einsum("mai,mqaj->mqij", x[cells], dn)
     c = np.einsum("mqki,mqkj->mqij", f, f)
     return np.sqrt(np.maximum(np.linalg.eigvalsh(c), 0.0))[..., ::-1]
+
+
+def plane_section(
+    reference: np.ndarray, current: np.ndarray, tets: np.ndarray, axis: int = 1, eps: float = 1e-9
+) -> tuple[list[np.ndarray], np.ndarray]:
+    """Cut of tetrahedra by the reference plane ``X[axis] = 0`` (mm).
+
+    Each tetrahedron (corner nodes only) that the plane crosses gives a triangle or a
+    quadrilateral: the points where its edges cross the plane, placed in the *current*
+    configuration by interpolating along the edges. A face lying in the plane (a
+    symmetry plane, or a conforming cut) is taken once, from the tetrahedron on the
+    positive side. Returns the polygons (each (k, 3), in order around the polygon) and
+    the index of the tetrahedron each came from.
+    """
+    corners = tets[:, :4]
+    s = reference[corners][..., axis]  # (M, 4) signed distances
+    scale = eps * max(float(np.abs(reference).max()), 1.0)
+    on = np.abs(s) <= scale
+    pos, neg = (s > scale).sum(axis=1), (s < -scale).sum(axis=1)
+    crossing = (pos > 0) & (neg > 0)
+    face = (on.sum(axis=1) == 3) & (pos == 1)
+    polygons, source = [], []
+    pairs = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)]
+    for m in np.flatnonzero(crossing | face):
+        pts = [current[corners[m, a]] for a in range(4) if on[m, a]]
+        for a, b in pairs:
+            sa, sb = s[m, a], s[m, b]
+            if (sa > scale and sb < -scale) or (sa < -scale and sb > scale):
+                w = sa / (sa - sb)
+                pts.append((1 - w) * current[corners[m, a]] + w * current[corners[m, b]])
+        if len(pts) < 3:
+            continue
+        p = np.array(pts)
+        inplane = [i for i in range(3) if i != axis]
+        c = p[:, inplane].mean(axis=0)
+        angle = np.arctan2(p[:, inplane[1]] - c[1], p[:, inplane[0]] - c[0])
+        polygons.append(p[np.argsort(angle)])
+        source.append(m)
+    return polygons, np.array(source, dtype=int)

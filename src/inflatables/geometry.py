@@ -118,6 +118,10 @@ def _positive(name: str, value: float) -> None:
         raise GeometryError(f"{name} = {value!r} mm: must be a finite length > 0 mm")
 
 
+#: Readings of the cavity corner (see :class:`TypeI`).
+CAVITY_CORNERS = ("offset", "same-radius")
+
+
 @dataclass(frozen=True)
 class TypeI:
     """A type I particle: a hollow cylinder with filleted outer corners (lengths in mm).
@@ -126,10 +130,20 @@ class TypeI:
     ----------
     height : H, along the cylinder axis z (paper: 10 mm).
     radius : R, outer radius (paper: 10 mm).
-    thickness : t, wall thickness of the side wall and both end caps (paper: 2 mm).
+    thickness : t, wall thickness of the side wall (and of the end caps unless
+        ``cap_thickness`` is given; paper: 2 mm).
     fillet_radius : r, outer corner radius, ``0 <= r <= min(H/2, R)``.
-    cavity_fillet_radius : corner radius of the cavity; ``None`` means the uniform-wall
-        reading ``max(r - t, 0)``.
+    cavity_fillet_radius : corner radius of the cavity (mm); ``None``: set by
+        ``cavity_corner``.
+    cavity_corner : how the cavity corner follows r when ``cavity_fillet_radius`` is None:
+        ``"offset"`` (default), the uniform-wall reading ``max(r - t, 0)`` (the cavity is
+        the inward offset of the outline); ``"same-radius"``, the cavity corner rounded
+        with the outer fillet's radius r as far as the cavity allows,
+        ``min(r, R - t, H/2 - t_cap)`` (a mould core filleted with the same tool), which
+        thickens the corner wall.
+    cap_thickness : thickness of the flat top and bottom walls; ``None`` means t (the
+        paper's single "wall thickness"). A reading studied in issue 3: the particles are
+        moulded as two halves, and the paper never states the caps' thickness.
     """
 
     height: float = 10.0
@@ -137,6 +151,8 @@ class TypeI:
     thickness: float = 2.0
     fillet_radius: float = 0.0
     cavity_fillet_radius: float | None = field(default=None)
+    cap_thickness: float | None = field(default=None)
+    cavity_corner: str = "offset"
 
     kind = "I"
 
@@ -151,10 +167,21 @@ class TypeI:
             raise GeometryError(
                 f"thickness t = {t:g} mm: must be < radius R = {R:g} mm (allowed 0 < t < R)"
             )
-        if 2 * t >= H:
+        if self.cavity_corner not in CAVITY_CORNERS:
             raise GeometryError(
-                f"thickness t = {t:g} mm: the two end caps need 2t < H = {H:g} mm "
-                f"(allowed 0 < t < {H / 2:g} mm)"
+                f"cavity_corner = {self.cavity_corner!r}: allowed values are "
+                f"{', '.join(CAVITY_CORNERS)}"
+            )
+        if self.cap_thickness is not None:
+            _positive("cap_thickness", self.cap_thickness)
+        tc = self.cap
+        name, symbol = (
+            ("thickness t", "t") if self.cap_thickness is None else ("cap_thickness",) * 2
+        )
+        if 2 * tc >= H:
+            raise GeometryError(
+                f"{name} = {tc:g} mm: the two end caps need 2 x {tc:g} < H = {H:g} mm "
+                f"(allowed 0 < {symbol} < {H / 2:g} mm)"
             )
         if r > H / 2 or r > R:
             raise GeometryError(
@@ -162,15 +189,15 @@ class TypeI:
                 f"[0, {min(H / 2, R):g}] mm"
             )
         rc = self.cavity_radius_corner
-        limit = min(R - t, H / 2 - t)
+        limit = min(R - t, H / 2 - tc)
         if not (math.isfinite(rc) and 0 <= rc <= limit):
             raise GeometryError(
-                f"cavity_fillet_radius = {rc!r} mm: must lie in [0, min(R - t, H/2 - t)] = "
+                f"cavity_fillet_radius = {rc!r} mm: must lie in [0, min(R - t, H/2 - t_cap)] = "
                 f"[0, {limit:g}] mm"
             )
-        if r > t and rc < r - t:
+        if r > min(t, tc) and (rc < r - t or tc != t):
             wall = min_wall(self.outer_profile(), self.cavity_profile())
-            if wall < 0.1 * t:
+            if wall < 0.1 * min(t, tc):
                 raise GeometryError(
                     f"cavity_fillet_radius = {rc:g} mm does not fit inside the outer fillet "
                     f"r = {r:g} mm: the corner wall would be only {wall:.3g} mm thick "
@@ -201,6 +228,7 @@ class TypeI:
         """The same shape with every length multiplied by ``factor``."""
         _positive("scale factor", factor)
         rc = None if self.cavity_fillet_radius is None else self.cavity_fillet_radius * factor
+        cap = None if self.cap_thickness is None else self.cap_thickness * factor
         return replace(
             self,
             height=self.height * factor,
@@ -208,15 +236,23 @@ class TypeI:
             thickness=self.thickness * factor,
             fillet_radius=self.fillet_radius * factor,
             cavity_fillet_radius=rc,
+            cap_thickness=cap,
         )
 
     # -- derived quantities -------------------------------------------------------------
     @property
     def cavity_radius_corner(self) -> float:
         """The cavity corner radius actually used (mm)."""
-        if self.cavity_fillet_radius is None:
-            return max(self.fillet_radius - self.thickness, 0.0)
-        return float(self.cavity_fillet_radius)
+        if self.cavity_fillet_radius is not None:
+            return float(self.cavity_fillet_radius)
+        if self.cavity_corner == "same-radius":
+            return min(self.fillet_radius, self.radius - self.thickness, self.height / 2 - self.cap)
+        return max(self.fillet_radius - self.thickness, 0.0)
+
+    @property
+    def cap(self) -> float:
+        """The end caps' thickness actually used (mm)."""
+        return self.thickness if self.cap_thickness is None else float(self.cap_thickness)
 
     @property
     def r_over_t(self) -> float:
@@ -235,11 +271,11 @@ class TypeI:
         return RevolvedProfile(0.0, self.radius, self.height / 2, self.fillet_radius)
 
     def cavity_profile(self) -> RevolvedProfile:
-        """The cavity: radius R - t, half-height H/2 - t."""
+        """The cavity: radius R - t, half-height H/2 - t_cap."""
         return RevolvedProfile(
             0.0,
             self.radius - self.thickness,
-            self.height / 2 - self.thickness,
+            self.height / 2 - self.cap,
             self.cavity_radius_corner,
         )
 
@@ -260,6 +296,8 @@ class TypeI:
             "thickness_mm": self.thickness,
             "fillet_radius_mm": self.fillet_radius,
             "cavity_fillet_radius_mm": self.cavity_radius_corner,
+            "cap_thickness_mm": self.cap,
+            "cavity_corner": self.cavity_corner,
             "r_over_t": self.r_over_t,
             "h_over_t": self.h_over_t,
             "R_over_t": self.R_over_t,

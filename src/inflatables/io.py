@@ -6,6 +6,7 @@ A run writes, in its output folder:
 - ``force_displacement.csv`` plate force vs closure for every trial and pressure
 - ``inputs.json``            every input, the package version, mesh counts, timings
 - ``k_over_k0.png``          k/k0 vs p with error bars (standard deviations)
+- ``strain_section*.png``   continuum: lambda_1 - 1 on the plane y = 0 (inflated, compressed)
 - ``vtu/``                   inflated and compressed states of the first trial
   (tetrahedra with displacement, plus the spring network with its stretches) and
   ``states.pvd``, a ParaView collection indexed by pressure.
@@ -170,6 +171,7 @@ def write_results(result, out, write_vtu: bool = True) -> Path:
             for row in _force_rows(result):
                 writer.writerow([row[0], row[1], *(f"{v:.10g}" for v in row[2:])])
         plot_stiffness(table, tmp / "k_over_k0.png", title=_title(result))
+        write_strain_sections(result, tmp)
         if write_vtu:
             write_states_vtu(result, tmp / "vtu")
         (tmp / MARKER).write_text(json.dumps(result.inputs(), indent=2, default=_json_default))
@@ -180,6 +182,36 @@ def write_results(result, out, write_vtu: bool = True) -> Path:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     return out
+
+
+def write_strain_sections(result, folder: Path) -> None:
+    """``strain_section.png`` (inflated) and ``strain_section_compressed.png`` at the
+    highest pressure: lambda_1 - 1 on the plane y = 0 of the first trial (continuum only).
+
+    The plane y = 0 holds the cylinder axis z and the compression direction x: it is
+    perpendicular to the plates and to the in-plane long axis y of the particle, and
+    shows both corners on each side, where the paper's Fig. 4C localises the strain.
+    """
+    if not hasattr(result.model, "material"):
+        return  # springs carry strains on springs, not elements
+    from .analysis import plane_section
+    from .plots import plot_section
+
+    mesh, curve = result.meshes[0], result.curves[0]
+    built = result.model.build(mesh, result.particle)
+    record = curve.records[-1]
+    eighth = mesh.symmetry == "eighth"
+    for name, x, what in (
+        ("strain_section.png", record.inflated, "inflated"),
+        ("strain_section_compressed.png", record.compressed, "inflated and compressed"),
+    ):
+        strain = built.strains(x)[0]
+        polygons, source = plane_section(mesh.nodes, x, mesh.tets, axis=1)
+        plot_section(
+            polygons, strain[source], folder / name, axes=(0, 2), mirror=(eighth, eighth),
+            title=f"{_title(result)}\n{what} at p = {mpa_to_kpa(record.pressure):.3g} kPa; "
+            "section y = 0 (plates normal to x)",
+        )  # fmt: skip
 
 
 def _title(result) -> str:

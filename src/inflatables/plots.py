@@ -36,3 +36,37 @@ def plot_stiffness(table: dict[str, np.ndarray], path: Path, title: str = "") ->
     )
     fig.savefig(path, dpi=150)
     plt.close(fig)
+
+
+def plot_section(
+    polygons, values, path: Path, axes=(0, 2), mirror=(False, False), title: str = "",
+    label: str = "maximum principal strain  $\\lambda_1 - 1$ (nominal)",
+) -> None:  # fmt: skip
+    """Filled polygons of a cross-section (mm) coloured by ``values``.
+
+    ``axes`` picks the in-plane coordinates (default x horizontal, z vertical);
+    ``mirror`` reflects the polygons in each of them too, to show a whole particle from a
+    symmetry-reduced model.
+    """
+    from matplotlib.collections import PolyCollection
+
+    verts, vals = [], []
+    for sx in (1, -1) if mirror[0] else (1,):
+        for sy in (1, -1) if mirror[1] else (1,):
+            for poly, v in zip(polygons, values, strict=True):
+                verts.append(np.c_[sx * poly[:, axes[0]], sy * poly[:, axes[1]]])
+                vals.append(v)
+    fig, ax = plt.subplots(figsize=(6.4, 4.0), constrained_layout=True)
+    coll = PolyCollection(verts, array=np.asarray(vals), cmap="viridis", edgecolors="face",
+                          linewidths=0.2)  # fmt: skip
+    ax.add_collection(coll)
+    ax.autoscale_view()
+    ax.set_aspect("equal")
+    names = "xyz"
+    ax.set_xlabel(f"{names[axes[0]]} (mm)")
+    ax.set_ylabel(f"{names[axes[1]]} (mm)")
+    fig.colorbar(coll, ax=ax, label=label, shrink=0.85)
+    if title:
+        ax.set_title(title, fontsize=9)
+    fig.savefig(path, dpi=150)
+    plt.close(fig)

@@ -181,8 +181,12 @@ class _Sweep:
 
 
 _SWEEP: _Sweep | None = None  # set before forking workers (copy-on-write)
-#: Passes per step for frictional plates (lagged normal pressure) and their tolerance.
-LAG_ITERATIONS, LAG_TOLERANCE = 30, 1e-6
+#: Passes per step for frictional plates (lagged normal pressure) and their tolerance,
+#: relative to the largest contact pressure (1e-4 changes k by < 1e-6 relative).
+LAG_ITERATIONS, LAG_TOLERANCE = 30, 1e-4
+#: Plain passes before a lagged pressure whose change stops halving is under-relaxed
+#: (see FlatPlates.relagged).
+LAG_PLAIN, LAG_RELAXATION = 4, 0.5
 #: Halvings of a load increment before a pressure or closure step is declared unreachable.
 MAX_CUTS = 6
 
@@ -210,6 +214,8 @@ def _compress(sweep: _Sweep, pressure: float, x_inflated: np.ndarray, linear=Non
     plates = sweep.built.plates.with_anchors(x_inflated)
     left0, right0 = plates.touching(x_inflated)
     x = x_inflated
+    history = [(0.0, x)]
+    predict = getattr(sweep.built, "predict_compression", False)
     secants = SecantMemory(50, x.size) if sweep.solver.method == "quasi-newton" else None
     forces, others, iters, max_force, seconds = [0.0], [0.0], [], 0.0, 0.0
     counters: dict[str, float] = {}
@@ -217,11 +223,16 @@ def _compress(sweep: _Sweep, pressure: float, x_inflated: np.ndarray, linear=Non
     for step, delta in enumerate(sweep.closures):
         plates = plates.moved(None if left0 is None else left0 + delta / 2, right0 - delta / 2)
         what = f"compression by {delta:.3g} mm at {mpa_to_kpa(pressure):.4g} kPa"
-        # Start from the previous equilibrium, as FIRE does in the paper: on the
-        # corrugated lattice a predictor can select a neighbouring local minimum.
+        # Rough plates: start from the previous equilibrium, as FIRE does in the paper
+        # (on the corrugated lattice a predictor can select a neighbouring local
+        # minimum). Flat plates (``predict_compression``): a linear predictor from the
+        # last two equilibria, which halves the Newton iterations of a step.
         # After the first step the quasi-Newton base is the exact Hessian factorised
         # near the previous equilibrium, which saves a factorisation per step.
         # Frictional plates repeat the step until their lagged normal pressure settles.
+        if predict:
+            x = _extrapolate(history, float(delta))
+        previous, stalled = np.inf, False
         for lag in range(LAG_ITERATIONS):
             energy = Total((sweep.built.elastic, load, plates))
             res = _equilibrium(
@@ -231,15 +242,19 @@ def _compress(sweep: _Sweep, pressure: float, x_inflated: np.ndarray, linear=Non
             iters.append(res.iterations)
             seconds += res.wall_time
             _count(counters, res.stats)
-            if plates.lag_change(x) <= LAG_TOLERANCE:
+            change = plates.lag_change(x)
+            if change <= LAG_TOLERANCE:
                 break
-            plates = plates.relagged(x)
+            stalled = stalled or (lag >= LAG_PLAIN and change > 0.5 * previous)
+            plates = plates.relagged(x, LAG_RELAXATION if stalled else 1.0)
+            previous = change
         else:
             raise ConvergenceError(
                 f"{what}: the contact pressure of the frictional plates did not settle in "
-                f"{LAG_ITERATIONS} passes (change {plates.lag_change(x):.2e} > {LAG_TOLERANCE})"
+                f"{LAG_ITERATIONS} passes (last change {change:.2e} > {LAG_TOLERANCE})"
             )
         plates = plates.committed(x)
+        history.append((float(delta), x))
         f_right, f_left = plates.plate_forces(x)
         forces.append(factor * f_right)
         others.append(factor * f_left)
@@ -290,6 +305,30 @@ def _inflate(sweep: _Sweep, linear, built, history: list, p: float, reuse: bool)
         x, p0 = res.x, target
     res.stats["cuts"] = cuts
     return res
+
+
+def _limit_diagnosis(pv: list[tuple[float, float]]) -> str:
+    """Why inflation stopped, from the pressure-volume path ``[(p, V), ...]`` reached.
+
+    Near a limit point (a balloon's maximum pressure) the pressure-volume slope dp/dV
+    falls to zero; a slope still close to its largest value points instead to the solver.
+    """
+    if len(pv) < 3:
+        return "Too few pressures were held to tell a limit point from a solver failure"
+    p, v = np.array(pv).T
+    slopes = np.diff(p) / np.diff(v)
+    ratio = slopes[-1] / slopes.max()
+    text = (
+        f"dp/dV fell from at most {mpa_to_kpa(slopes.max()):.3g} to "
+        f"{mpa_to_kpa(slopes[-1]):.3g} kPa/mm^3 ({100 * ratio:.0f}%)"
+    )
+    if ratio < LIMIT_SLOPE:
+        return text + ": a limit point, the particle balloons (no equilibrium at higher p)"
+    return text + ": not a limit point by this measure; the minimiser may need more time"
+
+
+#: dp/dV below this fraction of its largest value marks an inflation limit point.
+LIMIT_SLOPE = 0.35
 
 
 def _compress_task(index_pressure_state):
@@ -354,8 +393,10 @@ def run_curve(
             held = mpa_to_kpa(inflated[-1][0]) if inflated else 0.0
             raise PressureLimitError(
                 f"pressure p = {mpa_to_kpa(p):.4g} kPa cannot be held by this particle: "
-                f"{exc}; the highest pressure reached was {held:.4g} kPa (the particle "
-                "balloons past a limit pressure, or the minimiser needs more time)"
+                f"{exc}; the highest pressure reached was {held:.4g} kPa. "
+                + _limit_diagnosis(
+                    [(q, built.volume_factor * sweep.volume.value(x)) for q, x, _ in inflated]
+                )
             ) from exc
         x = rigid_align(res.x, mesh.nodes) if built.align else res.x
         if p > 0:

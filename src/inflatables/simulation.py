@@ -76,6 +76,11 @@ class SimulationResult:
             ("height_mm", "height_std_mm", self._per_trial("height")),
             ("cavity_volume_mm3", "cavity_volume_std_mm3", self._per_trial("cavity_volume")),
             ("top1_strain", "top1_strain_std", self._per_trial("top_strain")),
+            (
+                "top1_strain_by_volume",
+                "top1_strain_by_volume_std",
+                self._per_trial("top_strain_by_volume"),
+            ),
         )
         for mean_name, std_name, values in columns:
             out[mean_name], out[std_name] = mean_std(values)

@@ -40,6 +40,19 @@ def add_args(p: argparse.ArgumentParser) -> None:
         default=None,
         help="cavity corner radius in mm (default max(r - t, 0): uniform wall)",
     )
+    g.add_argument(
+        "--cavity-corner",
+        choices=["offset", "same-radius"],
+        default="offset",
+        help="cavity corner when --cavity-fillet is not given: offset (uniform wall, "
+        "max(r - t, 0); default) or same-radius (min(r, R - t, H/2 - t_cap))",
+    )
+    g.add_argument(
+        "--cap-thickness",
+        type=float,
+        default=None,
+        help="thickness of the flat top and bottom walls in mm (default t)",
+    )
     g = p.add_argument_group("model")
     g.add_argument("--model", choices=["springs", *LAWS], default="springs",
                    help="springs: the paper's spring network (Eq. 4); neo-hookean, "
@@ -204,6 +217,7 @@ def run(args: argparse.Namespace) -> int:
         spec = TypeI.from_ratios(
             r_over_t=args.r_over_t, h_over_t=args.h_over_t, R_over_t=args.R_over_t,
             thickness=args.t, cavity_fillet_radius=args.cavity_fillet,
+            cap_thickness=args.cap_thickness, cavity_corner=args.cavity_corner,
         )  # fmt: skip
         model = model_from_args(args)
         pressures = parse_pressures(args.pressures)

@@ -98,6 +98,9 @@ class BuiltContinuumModel:
     volume_factor: float
     mesh_size: float
 
+    #: Flat plates: a compression step may start from a linear predictor.
+    predict_compression = True
+
     @property
     def align(self) -> bool:
         """Whether inflated states are free to drift rigidly (only the full model)."""

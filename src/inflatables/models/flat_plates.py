@@ -68,18 +68,30 @@ class FlatPlates:
         p = self.points(x)
         return replace(self, anchors=p[..., 1:].copy(), lag_pressure=np.zeros(p.shape[:2]))
 
-    def relagged(self, x: np.ndarray) -> FlatPlates:
-        """The same step with the normal pressure and active set taken from ``x``."""
+    def relagged(self, x: np.ndarray, weight: float = 1.0) -> FlatPlates:
+        """The same step with the normal pressure and active set taken from ``x``.
+
+        ``weight < 1`` under-relaxes: the new lagged pressure is ``weight`` times the one
+        ``x`` implies plus ``1 - weight`` times the old. This ends the two-cycle of a point
+        on the edge of the contact that sticks (and is pushed out of contact) when it
+        is lagged active, and slides back in when it is not: relaxed, it stays active
+        with a pressure that shrinks geometrically to its equilibrium value.
+        """
         d, _ = self._penetration(self.points(x))
-        return replace(self, lag_pressure=self.normal_stiffness * d)
+        new = self.normal_stiffness * d
+        if weight != 1.0:
+            new = weight * new + (1.0 - weight) * self.lag_pressure
+        return replace(self, lag_pressure=new)
 
     def lag_change(self, x: np.ndarray) -> float:
-        """Largest change of the lagged normal pressure that ``x`` implies, relative (-)."""
+        """Largest change of the lagged normal pressure that ``x`` implies, relative to the
+        largest pressure (-). A point entering or leaving contact counts with its pressure,
+        so a point that flips in and out with a negligible pressure (a sticking point
+        near the edge of the contact) does not stall the passes."""
         d, _ = self._penetration(self.points(x))
         new = self.normal_stiffness * d
         scale = max(float(np.max(new)), 1e-300)
-        active_changed = np.any((new > 0) != (self.lag_pressure > 0))
-        return 1.0 if active_changed else float(np.max(np.abs(new - self.lag_pressure))) / scale
+        return float(np.max(np.abs(new - self.lag_pressure))) / scale
 
     def committed(self, x: np.ndarray) -> FlatPlates:
         """End of a converged step: return mapping of the anchors (stick / slip / free)."""

@@ -64,7 +64,7 @@ def newton_minimize(
         if since_best >= STALL:
             message = (
                 f"stagnated: the largest force has not halved in {STALL} iterations "
-                f"(at {fmax:.3e} N; a tolerance below the round-off floor?)"
+                f"(at {fmax:.3e} N: a nearly singular Hessian, or a tolerance below round-off)"
             )
             break
         message = stop_reason(fmax, it, max_iter, start, max_time, "max_iter")

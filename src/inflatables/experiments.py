@@ -1,0 +1,121 @@
+"""The authors' measured k(p) for type I particles and the agreement measures.
+
+The data repository (github.com/nidhipashine/Inflatable-particles) holds, under
+``Experimental data/Type I particles/``, one file per outer fillet radius,
+``k_vs_P_cylinder_fillet_<r>mm.txt`` for r = 0, 1, 2, 4 mm (H = R = 10 mm, t = 2 mm, so
+r/t = 0, 0.5, 1, 2): whitespace-separated columns pressure (psi), radius, its error
+(both unmeasured, zero), k (N/mm) and its standard deviation over 3 samples x 3 repeats,
+with ``#`` comment lines. :func:`load_type_i` returns them with pressures in kPa.
+
+:func:`agreement` is README erratum 4 made explicit: the RMS difference of k/k0 and the
+RMS relative error of k between a model curve and a measured one, over the measured
+pressures (the model interpolated linearly in p where it was not run at them).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .units import psi_to_kpa
+
+TYPE_I_FOLDER = Path("Experimental data") / "Type I particles"
+#: r/t of the type I particles and the fillet radius (mm) in their file names.
+TYPE_I_FILLETS = {0.0: 0, 0.5: 1, 1.0: 2, 2.0: 4}
+
+
+class DataError(ValueError):
+    """A missing or malformed experimental data file (the message names file and line)."""
+
+
+@dataclass(frozen=True, eq=False)
+class Measured:
+    """One measured k(p) curve (pressures in kPa, k in N/mm)."""
+
+    source: Path
+    pressure_kpa: np.ndarray
+    k: np.ndarray
+    k_std: np.ndarray
+
+    @property
+    def k0(self) -> float:
+        return float(self.k[0])
+
+    @property
+    def k_over_k0(self) -> np.ndarray:
+        return self.k / self.k[0]
+
+
+def read_table(path: Path, n_columns: int) -> np.ndarray:
+    """Rows of at least ``n_columns`` numbers from a ``#``-commented text file."""
+    path = Path(path)
+    if not path.is_file():
+        raise DataError(f"{path}: file not found")
+    rows = []
+    for number, line in enumerate(path.read_text().splitlines(), start=1):
+        text = line.split("#", 1)[0].strip()
+        if not text:
+            continue
+        fields = text.split()
+        if len(fields) < n_columns:
+            raise DataError(
+                f"{path}, line {number}: expected {n_columns} columns, found {len(fields)}"
+            )
+        try:
+            rows.append([float(v) for v in fields[:n_columns]])
+        except ValueError:
+            raise DataError(f"{path}, line {number}: non-numeric value in {text!r}") from None
+    if not rows:
+        raise DataError(f"{path}: no data rows")
+    return np.array(rows)
+
+
+def load_k_vs_p(path: Path) -> Measured:
+    """One ``k_vs_P_*.txt`` file: pressures must start at 0 and increase strictly."""
+    table = read_table(path, 5)
+    psi = table[:, 0]
+    bad = np.flatnonzero(np.diff(psi) <= 0)
+    if bad.size:
+        raise DataError(
+            f"{path}: pressures must increase strictly; data row {bad[0] + 2} "
+            f"({psi[bad[0] + 1]:g} psi) follows {psi[bad[0]]:g} psi"
+        )
+    if psi[0] != 0:
+        raise DataError(f"{path}: the first pressure must be 0 psi (k0), got {psi[0]:g} psi")
+    if np.any(table[:, 3] <= 0):
+        raise DataError(f"{path}: stiffness k must be > 0 N/mm")
+    return Measured(Path(path), psi_to_kpa(psi), table[:, 3], table[:, 4])
+
+
+def load_type_i(root: Path) -> dict[float, Measured]:
+    """The four type I curves keyed by r/t, from the data repository at ``root``."""
+    folder = Path(root) / TYPE_I_FOLDER
+    if not folder.is_dir():
+        raise DataError(f"{folder}: not found (expected the authors' data repository at {root})")
+    return {
+        rt: load_k_vs_p(folder / f"k_vs_P_cylinder_fillet_{mm}mm.txt")
+        for rt, mm in TYPE_I_FILLETS.items()
+    }
+
+
+def agreement(pressure_kpa, k, measured: Measured) -> dict[str, float]:
+    """RMS of k/k0 differences and RMS relative error of k over the measured pressures.
+
+    The model curve (``pressure_kpa`` increasing from 0, ``k`` in N/mm) must span the
+    measured pressures; it is interpolated linearly in p between the pressures it was run at.
+    """
+    p, k = np.asarray(pressure_kpa, dtype=float), np.asarray(k, dtype=float)
+    if p[0] != 0 or p[-1] < measured.pressure_kpa[-1] * (1 - 1e-9):
+        raise ValueError(
+            f"the model curve spans {p[0]:g}..{p[-1]:g} kPa; the measurements need "
+            f"0..{measured.pressure_kpa[-1]:.4g} kPa"
+        )
+    model = np.interp(measured.pressure_kpa, p, k)
+    ratio = model / k[0]
+    return {
+        "rms_k_over_k0": float(np.sqrt(np.mean((ratio - measured.k_over_k0) ** 2))),
+        "rms_rel_k": float(np.sqrt(np.mean(((model - measured.k) / measured.k) ** 2))),
+        "k0_ratio": float(k[0] / measured.k0),
+    }
