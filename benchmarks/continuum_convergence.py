@@ -31,7 +31,7 @@ ONE_PSI = PSI_IN_KPA * 1e-3  # MPa
 
 
 def run(rt: float, h: float, model: ContinuumModel, jobs: int) -> str:
-    spec = TypeI.from_ratios(r_over_t=rt)
+    spec = TypeI.from_ratios(r_over_t=rt, cavity_corner="offset")  # the paper's literal reading
     mesh = mesh_particle(spec, h, 0, **model.mesh_options)
     start = time.perf_counter()
     c = run_curve(spec, model, mesh, Protocol((0.0, ONE_PSI)), SolverOptions(), jobs=jobs)
@@ -53,7 +53,7 @@ def main() -> None:
     parser.add_argument("--jobs", type=int, default=1)
     args = parser.parse_args()
     studies = args.study.split(",")
-    base = ContinuumModel()
+    base = ContinuumModel(material=PRESETS["paper-neo-hookean"], friction=0.15)
     if "mesh" in studies:
         print("mesh convergence (NH C10 = 30 kPa, K = 1000 mu, k_n = 100 E/h, mu = 0.15)")
         for rt in (0.0, 2.0):

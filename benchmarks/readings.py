@@ -49,16 +49,20 @@ class Reading:
     calibrate: bool = False  # scale the constants to the measured k0 at r/t = 0
 
 
-SAME = {"cavity_corner": "same-radius"}
+SAME, OFFSET = {"cavity_corner": "same-radius"}, {"cavity_corner": "offset"}
 READINGS = {
-    "literal": Reading("paper as written: NH C10 = 30 kPa, uniform wall", NH30),
+    "literal": Reading("paper as written: NH C10 = 30 kPa, uniform wall", NH30, geometry=OFFSET),
     "nh30-same-radius": Reading("NH C10 = 30 kPa, cavity fillet = r", NH30, geometry=SAME),
-    "yeoh": Reading("Ecoflex 00-50 Yeoh (literature, E = 87 kPa), uniform wall", YEOH),
+    "yeoh": Reading(
+        "Ecoflex 00-50 Yeoh (literature, E = 87 kPa), uniform wall", YEOH, geometry=OFFSET
+    ),
     "yeoh-same-radius": Reading("Ecoflex 00-50 Yeoh, cavity fillet = r", YEOH, geometry=SAME),
     "yeoh-same-radius-stick": Reading(
         "Ecoflex 00-50 Yeoh, cavity fillet = r, sticking plates", YEOH, np.inf, SAME
     ),
-    "nh-cal": Reading("NH, C10 calibrated on k0 at r/t = 0, uniform wall", NH30, calibrate=True),
+    "nh-cal": Reading(
+        "NH, C10 calibrated on k0 at r/t = 0, uniform wall", NH30, geometry=OFFSET, calibrate=True
+    ),
     "nh-cal-same-radius": Reading(
         "NH, C10 calibrated on k0 at r/t = 0, cavity fillet = r",
         NH30,
@@ -72,6 +76,11 @@ READINGS = {
         calibrate=True,
     ),  # fmt: skip
 }
+for _cap in (2.5, 3.0):  # thicker end caps (the paper gives one "wall thickness")
+    READINGS[f"yeoh-cal-cap{_cap:g}-same-radius-stick"] = Reading(
+        f"Ecoflex Yeoh calibrated at r/t = 0, caps {_cap:g} mm, cavity fillet = r, sticking",
+        YEOH, np.inf, {**SAME, "cap_thickness": _cap}, calibrate=True,
+    )  # fmt: skip
 
 
 def run_case(material: Material, friction: float, spec: TypeI, h: float, pressures) -> dict:
@@ -148,24 +157,31 @@ def main() -> None:
     print(f"\nmesh {args.mesh_size:g} mm (eighth, P2/P0), pressures {args.pressures}; "
           "experiments from ../shared/reference")  # fmt: skip
     print(
-        f"{'reading':20s} {'r/t':>4s} {'C10 kPa':>8s} {'k0 N/mm':>8s} {'k0/exp':>7s} "
-        f"{'k/k0@1psi':>9s} {'exp':>6s} {'rms k/k0':>8s} {'rms rel k':>9s} {'wall s':>7s}"
+        f"{'reading':24s} {'r/t':>4s} {'C10 kPa':>7s} {'k0 N/mm':>7s} {'k0/exp':>6s} "
+        f"{'k1/k0':>6s} {'exp':>6s} {'k/k0@1':>6s} {'exp':>6s} {'rms k/k0':>8s} "
+        f"{'rms rel k':>9s} {'top1%':>6s} {'by vol':>6s} {'wall s':>6s}"
     )
     for name, rt, material, res in rows:
         m = measured[rt]
         c10 = material.constants[0] * 1e3
         if "failed" in res:
-            print(f"{name:20s} {rt:4g} {c10:8.2f}  FAILED: {res['failed'][:90]}")
+            print(f"{name:24s} {rt:4g} {c10:7.2f}  FAILED: {res['failed'][:90]}")
             continue
         a = agreement(res["pressure_kPa"], res["k"], m)
-        p = np.asarray(res["pressure_kPa"])
-        at = float(np.interp(m.pressure_kpa[-1], p, res["k"])) / res["k"][0]
+        p, k = np.asarray(res["pressure_kPa"]), np.asarray(res["k"])
+        at = float(np.interp(m.pressure_kpa[-1], p, k)) / k[0]
+        first = float(np.interp(m.pressure_kpa[1], p, k)) / k[0]  # dk/dp sign at small p
         print(
-            f"{name:20s} {rt:4g} {c10:8.2f} {res['k'][0]:8.4f} {a['k0_ratio']:7.3f} "
-            f"{at:9.3f} {m.k_over_k0[-1]:6.3f} {a['rms_k_over_k0']:8.4f} {a['rms_rel_k']:9.4f} "
-            f"{res['wall_s']:7.0f}"
+            f"{name:24s} {rt:4g} {c10:7.2f} {k[0]:7.4f} {a['k0_ratio']:6.3f} {first:6.3f} "
+            f"{m.k_over_k0[1]:6.3f} {at:6.3f} {m.k_over_k0[-1]:6.3f} {a['rms_k_over_k0']:8.4f} "
+            f"{a['rms_rel_k']:9.4f} {res['top1'][-1]:6.3f} {res['top1_by_volume'][-1]:6.3f} "
+            f"{res['wall_s']:6.0f}"
         )
-    print(f"(k/k0 at {kpa_to_psi(m.pressure_kpa[-1]):g} psi)")
+    print(
+        f"k1/k0: at the first measured pressure ({kpa_to_psi(m.pressure_kpa[1]):g} psi); "
+        f"k/k0@1 and top-1% strain (lambda_1 - 1, nominal, per element / by volume): at "
+        f"{kpa_to_psi(m.pressure_kpa[-1]):g} psi"
+    )
 
 
 if __name__ == "__main__":

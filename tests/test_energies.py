@@ -135,7 +135,7 @@ def test_cavity_volume_with_fillets_converges():
     from inflatables.geometry import TypeI
     from inflatables.meshing import mesh_particle
 
-    spec = TypeI(fillet_radius=4.0)  # cavity fillet 2 mm
+    spec = TypeI(fillet_radius=4.0, cavity_corner="offset")  # cavity fillet 2 mm
     errors = [
         abs(cavity_volume(m).value(m.nodes) / spec.cavity_volume() - 1)
         for m in (mesh_particle(spec, h, 0) for h in (1.0, 0.5))

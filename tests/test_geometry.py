@@ -15,9 +15,11 @@ def test_paper_defaults_and_ratios():
     same = TypeI.from_ratios(r_over_t=0.0, h_over_t=5, R_over_t=5, thickness=2.0)
     assert same == spec
     spec = TypeI.from_ratios(r_over_t=2.0)
-    assert spec.fillet_radius == 4.0 and spec.cavity_radius_corner == 2.0
+    assert spec.fillet_radius == 4.0 and spec.cavity_radius_corner == 3.0  # same-radius
     assert spec.r_over_t == 2.0 and spec.h_over_t == 5.0 and spec.R_over_t == 5.0
-    assert TypeI.from_ratios(r_over_t=0.5).cavity_radius_corner == 0.0  # max(r - t, 0)
+    assert TypeI.from_ratios(r_over_t=0.5).cavity_radius_corner == 1.0  # same-radius: r
+    offset = TypeI.from_ratios(r_over_t=0.5, cavity_corner="offset")
+    assert offset.cavity_radius_corner == 0.0  # max(r - t, 0)
     assert TypeI(fillet_radius=4.0, cavity_fillet_radius=3.0).cavity_radius_corner == 3.0
 
 
@@ -87,9 +89,13 @@ def test_cap_thickness_and_cavity_corner_readings():
     assert thin.scaled(2.0).cap == 2.0
     same = [TypeI.from_ratios(r_over_t=rt, cavity_corner="same-radius") for rt in (0, 0.5, 1, 2)]
     assert [s.cavity_radius_corner for s in same] == [0.0, 1.0, 2.0, 3.0]
-    assert TypeI.from_ratios(r_over_t=2.0).cavity_radius_corner == 2.0  # offset: r - t
+    offset = TypeI.from_ratios(r_over_t=2.0, cavity_corner="offset")
+    assert offset.cavity_radius_corner == 2.0  # r - t
     assert same[3].scaled(0.5).cavity_radius_corner == 1.5
-    assert same[2].cavity_volume() < TypeI.from_ratios(r_over_t=1.0).cavity_volume()
+    assert (
+        same[2].cavity_volume()
+        < TypeI.from_ratios(r_over_t=1.0, cavity_corner="offset").cavity_volume()
+    )
     with pytest.raises(GeometryError, match="cap_thickness = 5 mm.*0 < cap_thickness < 5"):
         TypeI(cap_thickness=5.0)
     with pytest.raises(GeometryError, match="cavity_corner"):

@@ -4,11 +4,14 @@ A type I particle (paper Sec. II A) is a closed hollow cylinder: height ``H`` al
 axis z, outer radius ``R``, wall thickness ``t`` and an outer corner (fillet) radius ``r``
 where the flat end meets the side wall. All lengths are in mm.
 
-The paper does not say how the cavity corner is shaped (README erratum 5). We read the
-wall as uniform: the cavity is the inward offset of the outer surface by ``t``, a cylinder
-of radius ``R - t`` and height ``H - 2t`` whose corner radius is ``max(r - t, 0)``. The
-cavity corner radius is a field (``cavity_fillet_radius``) so other readings can be
-simulated.
+The paper does not say how the cavity corner is shaped (README erratum 5). The cavity is
+a cylinder of radius ``R - t`` and height ``H - 2t``; by default its corner is rounded
+with the outer fillet's radius, ``min(r, R - t, H/2 - t)`` (``cavity_corner =
+"same-radius"``, a mould core filleted like the mould), the reading that best reproduces
+the measured k(p) (issue 3, README "Which reading of the paper"). The uniform-wall
+reading, the inward offset with corner ``max(r - t, 0)``, is ``cavity_corner =
+"offset"``; ``cavity_fillet_radius`` sets any radius, and ``cap_thickness`` end caps
+thicker or thinner than the side wall.
 
 Both the solid and the cavity are solids of revolution of a rounded rectangle in the
 (rho, z) half-plane, described by :class:`RevolvedProfile`; the mesher only needs those.
@@ -136,11 +139,10 @@ class TypeI:
     cavity_fillet_radius : corner radius of the cavity (mm); ``None``: set by
         ``cavity_corner``.
     cavity_corner : how the cavity corner follows r when ``cavity_fillet_radius`` is None:
-        ``"offset"`` (default), the uniform-wall reading ``max(r - t, 0)`` (the cavity is
-        the inward offset of the outline); ``"same-radius"``, the cavity corner rounded
-        with the outer fillet's radius r as far as the cavity allows,
-        ``min(r, R - t, H/2 - t_cap)`` (a mould core filleted with the same tool), which
-        thickens the corner wall.
+        ``"same-radius"`` (default), the cavity corner rounded with the outer fillet's
+        radius r as far as the cavity allows, ``min(r, R - t, H/2 - t_cap)`` (a mould core
+        filleted with the same tool; the corner wall is thicker than t); ``"offset"``, the
+        uniform-wall reading ``max(r - t, 0)`` (the cavity is the inward offset).
     cap_thickness : thickness of the flat top and bottom walls; ``None`` means t (the
         paper's single "wall thickness"). A reading studied in issue 3: the particles are
         moulded as two halves, and the paper never states the caps' thickness.
@@ -152,7 +154,7 @@ class TypeI:
     fillet_radius: float = 0.0
     cavity_fillet_radius: float | None = field(default=None)
     cap_thickness: float | None = field(default=None)
-    cavity_corner: str = "offset"
+    cavity_corner: str = "same-radius"
 
     kind = "I"
 

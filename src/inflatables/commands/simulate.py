@@ -38,14 +38,14 @@ def add_args(p: argparse.ArgumentParser) -> None:
         "--cavity-fillet",
         type=float,
         default=None,
-        help="cavity corner radius in mm (default max(r - t, 0): uniform wall)",
+        help="cavity corner radius in mm (default: set by --cavity-corner)",
     )
     g.add_argument(
         "--cavity-corner",
-        choices=["offset", "same-radius"],
-        default="offset",
-        help="cavity corner when --cavity-fillet is not given: offset (uniform wall, "
-        "max(r - t, 0); default) or same-radius (min(r, R - t, H/2 - t_cap))",
+        choices=["same-radius", "offset"],
+        default="same-radius",
+        help="cavity corner when --cavity-fillet is not given: same-radius (min(r, R - t, "
+        "H/2 - t_cap); default) or offset (uniform wall, max(r - t, 0))",
     )
     g.add_argument(
         "--cap-thickness",

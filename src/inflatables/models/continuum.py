@@ -8,7 +8,10 @@ x), with 10-node tetrahedra; the DOFs normal to each symmetry plane are held, th
 the plate is four times the eighth's and the cavity volume eight times.
 
 Parameters: the material (:class:`~inflatables.models.hyperelastic.Material`, default
-the paper's neo-Hookean C10 = 0.03 MPa with K = 1000 mu), the friction coefficient mu
+the literature Yeoh fit of Ecoflex 00-50, ``PRESETS["ecoflex-0050-yeoh"]``, with
+K = 1000 mu: with the default same-radius cavity corner it is the reading that best
+reproduces the measured k(p), README "Which reading of the paper"; the paper's
+neo-Hookean C10 = 0.03 MPa is ``PRESETS["paper-neo-hookean"]``), the friction coefficient mu
 (paper 0.15; 0: frictionless, inf: sticking), and the contact penalty stiffness
 k_n = ``contact_stiffness`` * E / h (E the small-strain Young's modulus, h the mesh size).
 """
@@ -29,7 +32,7 @@ from .hyperelastic import PRESETS, Hyperelastic, Material, hyperelastic
 class ContinuumModel:
     """Continuum model parameters (see the module docstring)."""
 
-    material: Material = field(default_factory=lambda: PRESETS["paper-neo-hookean"])
+    material: Material = field(default_factory=lambda: PRESETS["ecoflex-0050-yeoh"])
     friction: float = 0.15
     contact_stiffness: float = 100.0
     symmetry: str = "eighth"

@@ -85,9 +85,14 @@ def newton_minimize(
             except NotPositiveDefinite:
                 stats["factorizations"] += 1
                 stats["shifted"] += 1
-                mu_rel = max(10 * mu_rel, 1e-8)
+                # Jump to the shift that last cured an indefinite matrix (a compression
+                # step's first iterations need about the same one each time).
+                hint = linear.shift_hint / 10 if mu_rel < linear.shift_hint / 10 else 0.0
+                mu_rel = max(10 * mu_rel, 1e-8, hint)
                 stats["t_solve"] += time.perf_counter() - t0
                 continue
+            if _attempt > 0:
+                linear.shift_hint = mu_rel
             step = linear.solve(rhs)
             stats["t_solve"] += time.perf_counter() - t0
             slope = -float(rhs @ step)  # g . d
