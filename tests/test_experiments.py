@@ -58,3 +58,33 @@ def test_agreement_measures():
     assert np.isclose(off["rms_k_over_k0"], np.sqrt((0.1**2 + 0.2**2) / 3))
     with pytest.raises(ValueError, match="spans"):
         agreement([0.0, 1.0], [1.0, 1.0], m)
+
+
+def test_type_ii_formats(tmp_path):
+    """The authors' type II layout: label key with trailing comments, mean_<L>.txt files
+    whose commented-out data rows are comments."""
+    from inflatables.experiments import load_type_ii
+
+    folder = tmp_path / "Experimental data" / "Type II particles"
+    folder.mkdir(parents=True)
+    (folder / "particle_label-key.txt").write_text(
+        "# label r/t Ra/t R/t H/t\nA 1.5 6 10 5\nN 1.5 6 10 5 #scale 1.25x\nK 3 12 20 10"
+    )
+    (folder / "mean_A.txt").write_text(
+        "# p(psi) R/R0 err k/k0 err\n0 1 0 1 0\n#0.05 1.001 0 0.99 0\n0.1 1.01 0.002 1.05 0.01\n"
+        "0.2 1.03 0.002 1.12 0.02"
+    )
+    (folder / "mean_N.txt").write_text("0 1 0 1 0\n0.1 1.02 0 0.97 0.01\n")
+    key, curves = load_type_ii(tmp_path)
+    assert key["N"].comment == "scale 1.25x" and key["K"].Ra_over_t == 12.0
+    assert sorted(curves) == ["A", "N"]
+    a = curves["A"]
+    assert np.allclose(a.pressure_kpa, [0, 0.1 * PSI_IN_KPA, 0.2 * PSI_IN_KPA])
+    assert np.allclose(a.k_over_k0, [1, 1.05, 1.12]) and np.allclose(a.radius_ratio[-1], 1.03)
+    (folder / "mean_Z.txt").write_text("0 1 0 1 0\n")
+    with pytest.raises(DataError, match="mean_Z.txt: label 'Z' is not in"):
+        load_type_ii(tmp_path)
+    (folder / "mean_Z.txt").unlink()
+    (folder / "particle_label-key.txt").write_text("A 1.5 6 10 5\nA 1 6 10 5\n")
+    with pytest.raises(DataError, match="line 2: label 'A' appears twice"):
+        load_type_ii(tmp_path)

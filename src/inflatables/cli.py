@@ -11,9 +11,10 @@ import argparse
 import sys
 
 from . import __version__
+from .commands import analyze as analyze_command
 from .commands import simulate as simulate_command
 
-COMMANDS = {"simulate": simulate_command}
+COMMANDS = {"simulate": simulate_command, "analyze": analyze_command}
 EXIT_BAD_INPUT, EXIT_FAILED = 2, 3
 
 

@@ -1,4 +1,4 @@
-"""The authors' measured k(p) for type I particles and the agreement measures.
+"""The authors' measured k(p), R(p) for type I and II particles and the agreement measures.
 
 The data repository (github.com/nidhipashine/Inflatable-particles) holds, under
 ``Experimental data/Type I particles/``, one file per outer fillet radius,
@@ -6,6 +6,12 @@ The data repository (github.com/nidhipashine/Inflatable-particles) holds, under
 r/t = 0, 0.5, 1, 2): whitespace-separated columns pressure (psi), radius, its error
 (both unmeasured, zero), k (N/mm) and its standard deviation over 3 samples x 3 repeats,
 with ``#`` comment lines. :func:`load_type_i` returns them with pressures in kPa.
+
+Type II (``Experimental data/Type II particles/``): ``mean_<L>.txt`` per particle label L
+(columns pressure in psi, R(p)/R, its error, k/k0, its error; ``#`` lines, commented-out
+data rows included, are comments) and ``particle_label-key.txt`` (label, r/t, Ra/t, R/t,
+H/t, with trailing ``#`` comments such as ``#scale 1.25x``): :func:`load_label_key`,
+:func:`load_type_ii_curve` and :func:`load_type_ii`.
 
 :func:`agreement` is README erratum 4 made explicit: the RMS difference of k/k0 and the
 RMS relative error of k between a model curve and a measured one, over the measured
@@ -22,6 +28,7 @@ import numpy as np
 from .units import psi_to_kpa
 
 TYPE_I_FOLDER = Path("Experimental data") / "Type I particles"
+TYPE_II_FOLDER = Path("Experimental data") / "Type II particles"
 #: r/t of the type I particles and the fillet radius (mm) in their file names.
 TYPE_I_FILLETS = {0.0: 0, 0.5: 1, 1.0: 2, 2.0: 4}
 
@@ -48,17 +55,25 @@ class Measured:
         return self.k / self.k[0]
 
 
-def read_table(path: Path, n_columns: int) -> np.ndarray:
-    """Rows of at least ``n_columns`` numbers from a ``#``-commented text file."""
+def _rows(path: Path):
+    """(line number, fields, comment) of the non-comment lines of a text file."""
     path = Path(path)
     if not path.is_file():
         raise DataError(f"{path}: file not found")
+    try:
+        text = path.read_text()
+    except UnicodeDecodeError:
+        raise DataError(f"{path}: not a text file") from None
+    for number, line in enumerate(text.splitlines(), start=1):
+        body, _, comment = line.partition("#")
+        if body.strip():
+            yield number, body.replace(",", " ").split(), comment.strip()
+
+
+def read_table(path: Path, n_columns: int) -> np.ndarray:
+    """Rows of at least ``n_columns`` numbers from a ``#``-commented text file."""
     rows = []
-    for number, line in enumerate(path.read_text().splitlines(), start=1):
-        text = line.split("#", 1)[0].strip()
-        if not text:
-            continue
-        fields = text.split()
+    for number, fields, _ in _rows(path):
         if len(fields) < n_columns:
             raise DataError(
                 f"{path}, line {number}: expected {n_columns} columns, found {len(fields)}"
@@ -66,16 +81,15 @@ def read_table(path: Path, n_columns: int) -> np.ndarray:
         try:
             rows.append([float(v) for v in fields[:n_columns]])
         except ValueError:
-            raise DataError(f"{path}, line {number}: non-numeric value in {text!r}") from None
+            raise DataError(
+                f"{path}, line {number}: non-numeric value in {' '.join(fields)!r}"
+            ) from None
     if not rows:
         raise DataError(f"{path}: no data rows")
     return np.array(rows)
 
 
-def load_k_vs_p(path: Path) -> Measured:
-    """One ``k_vs_P_*.txt`` file: pressures must start at 0 and increase strictly."""
-    table = read_table(path, 5)
-    psi = table[:, 0]
+def _check_pressures(path: Path, psi: np.ndarray) -> None:
     bad = np.flatnonzero(np.diff(psi) <= 0)
     if bad.size:
         raise DataError(
@@ -84,6 +98,13 @@ def load_k_vs_p(path: Path) -> Measured:
         )
     if psi[0] != 0:
         raise DataError(f"{path}: the first pressure must be 0 psi (k0), got {psi[0]:g} psi")
+
+
+def load_k_vs_p(path: Path) -> Measured:
+    """One ``k_vs_P_*.txt`` file: pressures must start at 0 and increase strictly."""
+    table = read_table(path, 5)
+    psi = table[:, 0]
+    _check_pressures(path, psi)
     if np.any(table[:, 3] <= 0):
         raise DataError(f"{path}: stiffness k must be > 0 N/mm")
     return Measured(Path(path), psi_to_kpa(psi), table[:, 3], table[:, 4])
@@ -98,6 +119,77 @@ def load_type_i(root: Path) -> dict[float, Measured]:
         rt: load_k_vs_p(folder / f"k_vs_P_cylinder_fillet_{mm}mm.txt")
         for rt, mm in TYPE_I_FILLETS.items()
     }
+
+
+@dataclass(frozen=True)
+class LabelKey:
+    """One type II particle of the authors' label key (ratios to the wall thickness t)."""
+
+    label: str
+    r_over_t: float
+    Ra_over_t: float  # noqa: N815 - the paper's symbol
+    R_over_t: float  # noqa: N815
+    h_over_t: float
+    comment: str = ""
+
+
+@dataclass(frozen=True, eq=False)
+class MeasuredTypeII:
+    """One type II particle's mean curves (pressures in kPa; ratios to p = 0)."""
+
+    source: Path
+    pressure_kpa: np.ndarray
+    radius_ratio: np.ndarray
+    radius_ratio_err: np.ndarray
+    k_over_k0: np.ndarray
+    k_over_k0_err: np.ndarray
+
+
+def load_label_key(path: Path) -> dict[str, LabelKey]:
+    """``particle_label-key.txt``: label, r/t, Ra/t, R/t, H/t per line, ``#`` comments."""
+    out = {}
+    for number, fields, comment in _rows(path):
+        if len(fields) < 5:
+            raise DataError(f"{path}, line {number}: expected 5 columns, found {len(fields)}")
+        label = fields[0]
+        try:
+            values = [float(v) for v in fields[1:5]]
+        except ValueError:
+            raise DataError(
+                f"{path}, line {number}: non-numeric ratio in {' '.join(fields)!r}"
+            ) from None
+        if not all(np.isfinite(values)) or min(values) < 0:
+            raise DataError(f"{path}, line {number}: ratios must be finite and >= 0")
+        if label in out:
+            raise DataError(f"{path}, line {number}: label {label!r} appears twice")
+        out[label] = LabelKey(label, *values, comment=comment)
+    if not out:
+        raise DataError(f"{path}: no data rows")
+    return out
+
+
+def load_type_ii_curve(path: Path) -> MeasuredTypeII:
+    """One ``mean_<L>.txt``: pressure (psi), R/R0, error, k/k0, error."""
+    table = read_table(path, 5)
+    _check_pressures(path, table[:, 0])
+    return MeasuredTypeII(Path(path), psi_to_kpa(table[:, 0]), *table[:, 1:5].T)
+
+
+def load_type_ii(root: Path) -> tuple[dict[str, LabelKey], dict[str, MeasuredTypeII]]:
+    """The label key and every ``mean_<L>.txt`` of the data repository at ``root``."""
+    folder = Path(root) / TYPE_II_FOLDER
+    if not folder.is_dir():
+        raise DataError(f"{folder}: not found (expected the authors' data repository at {root})")
+    key = load_label_key(folder / "particle_label-key.txt")
+    curves = {}
+    for path in sorted(folder.glob("mean_*.txt")):
+        label = path.stem.removeprefix("mean_")
+        if label not in key:
+            raise DataError(
+                f"{path}: label {label!r} is not in {folder / 'particle_label-key.txt'}"
+            )
+        curves[label] = load_type_ii_curve(path)
+    return key, curves
 
 
 def agreement(pressure_kpa, k, measured: Measured) -> dict[str, float]:

@@ -23,6 +23,7 @@ import csv
 import json
 import shutil
 import tempfile
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -152,14 +153,34 @@ def write_states_vtu(result, folder: Path) -> None:
     )
 
 
-def write_results(result, out, write_vtu: bool = True) -> Path:
-    """Write every output of ``result`` into ``out`` atomically; returns the folder."""
-    from .plots import plot_stiffness
-
+@contextmanager
+def staged_folder(out):
+    """A temporary sibling folder that replaces ``out`` when the block ends without error
+    (and is removed otherwise), so a failed run leaves nothing half-written."""
     out = check_output_folder(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
     try:
+        yield tmp
+        if out.exists():
+            shutil.rmtree(out)
+        tmp.rename(out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
+def write_marker(folder: Path, inputs: dict) -> None:
+    """``inputs.json``: the inputs and provenance, and the mark of a folder we wrote."""
+    (folder / MARKER).write_text(json.dumps(inputs, indent=2, default=_json_default))
+
+
+def write_results(result, out, write_vtu: bool = True) -> Path:
+    """Write every output of ``result`` into ``out`` atomically; returns the folder."""
+    from .plots import plot_stiffness
+
+    out = Path(out)
+    with staged_folder(out) as tmp:
         table = result.table()
         write_table(tmp / "results.csv", table)
         with open(tmp / "force_displacement.csv", "w", newline="") as fh:
@@ -174,13 +195,7 @@ def write_results(result, out, write_vtu: bool = True) -> Path:
         write_strain_sections(result, tmp)
         if write_vtu:
             write_states_vtu(result, tmp / "vtu")
-        (tmp / MARKER).write_text(json.dumps(result.inputs(), indent=2, default=_json_default))
-        if out.exists():
-            shutil.rmtree(out)
-        tmp.rename(out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
+        write_marker(tmp, result.inputs())
     return out
 
 

@@ -13,7 +13,9 @@ import numpy as np  # noqa: E402
 from .units import PSI_IN_KPA  # noqa: E402
 
 
-def plot_stiffness(table: dict[str, np.ndarray], path: Path, title: str = "") -> None:
+def plot_stiffness(
+    table: dict[str, np.ndarray], path: Path, title: str = "", errors: str = "mesh realisation"
+) -> None:
     """k/k0 vs p (kPa, psi on the top axis) with standard-deviation error bars, and k(p)."""
     p = np.asarray(table["pressure_kPa"])
     fig, (ax, ax_k) = plt.subplots(1, 2, figsize=(9, 3.8), constrained_layout=True)
@@ -28,10 +30,11 @@ def plot_stiffness(table: dict[str, np.ndarray], path: Path, title: str = "") ->
     )
     ax_k.set_xlabel("inflation pressure p (kPa)")
     ax_k.set_ylabel("compressive stiffness k (N/mm)")
-    n = int(np.asarray(table.get("trials", [1]))[0])
+    n = int(np.asarray(table.get("trials", [1])).min())
+    what = "mesh realisation" if errors == "mesh realisation" else "test"
     fig.suptitle(
         (title + "\n" if title else "") + f"error bars: standard deviation over "
-        f"{n} mesh realisation{'s' if n != 1 else ''}",
+        f"{'at least ' if what == 'test' else ''}{n} {what}{'s' if n != 1 else ''}",
         fontsize=9,
     )
     fig.savefig(path, dpi=150)

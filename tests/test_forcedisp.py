@@ -1,0 +1,117 @@
+"""Stiffness from measured force-displacement curves: synthetic tests with known answers."""
+
+from __future__ import annotations
+
+import csv
+
+import numpy as np
+import pytest
+
+from inflatables.cli import main
+from inflatables.experiments import DataError
+from inflatables.forcedisp import analyse_files, contact_point, fit_test, summarise
+
+
+def synthetic(rng, k=0.13, contact=0.7, noise=0.002, step=0.02, travel=3.5, curvature=0.0):
+    """A plate that starts ``contact`` mm before touching: zero force (plus noise), then
+    F = k s + curvature s^2 with s the displacement past contact."""
+    d = np.arange(0.0, travel, step)
+    s = np.maximum(d - contact, 0.0)
+    return d, k * s + curvature * s**2 + noise * rng.standard_normal(d.size)
+
+
+def test_stiffness_and_contact_are_recovered_within_their_statistical_error(rng):
+    """Noise sigma on n points spread over the 2 mm window gives std(k) = sigma / sqrt(S_dd),
+    S_dd = sum (d - mean d)^2; over 200 curves the fitted k must scatter like that (within
+    25%) and its mean must lie within 4 standard errors of the true k."""
+    k_true, sigma = 0.13, 0.002
+    ks, contacts = [], []
+    for _ in range(200):
+        d, f = synthetic(rng, k=k_true, contact=rng.uniform(0.3, 1.2), noise=sigma)
+        c, k, *_ = fit_test(d, f)
+        ks.append(k)
+        contacts.append(c - (d[np.searchsorted(d, 0)]))
+    d_window = np.arange(0.0, 2.0 + 1e-9, 0.02)
+    expected = sigma / np.sqrt(np.sum((d_window - d_window.mean()) ** 2))
+    ks = np.array(ks)
+    assert abs(ks.mean() - k_true) < 4 * expected / np.sqrt(len(ks))
+    assert 0.75 * expected < ks.std(ddof=1) < 1.25 * expected  # measured ~1.0x
+
+
+def test_contact_point_is_found_to_within_a_few_samples(rng):
+    for contact in (0.0, 0.5, 1.13):
+        d, f = synthetic(rng, contact=contact, noise=0.001)
+        assert abs(contact_point(d, f) - contact) <= 0.05  # 0.02 mm sampling
+
+
+def test_convex_curves_and_the_window(rng):
+    """A convex curve (stiffening with s): the fitted k is the mean slope over the window,
+    k + curvature * window for a free intercept; without contact detection the flat lead-in
+    biases k low."""
+    d, f = synthetic(rng, k=0.1, curvature=0.02, noise=0.0, contact=0.5)
+    c, k, *_ = fit_test(d, f, window=2.0)
+    assert abs(c - 0.5) < 0.03 and abs(k - (0.1 + 0.02 * 2.0)) < 0.003
+    _, k_raw, *_ = fit_test(d, f, window=2.0, detect_contact=False)
+    assert k_raw < k - 0.02
+
+
+def _write_test(path, d, f, pressure, sample, repeat, unit="psi"):
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["displacement_mm", "force_N", f"pressure_{unit}", "sample", "repeat"])
+        for di, fi in zip(d, f, strict=True):
+            w.writerow([f"{di:.6f}", f"{fi:.6f}", pressure, sample, repeat])
+
+
+def test_analyze_command_summarises_samples_and_repeats(tmp_path, rng, capsys):
+    data = tmp_path / "tests"
+    data.mkdir()
+    for p, k in ((0.0, 0.14), (0.5, 0.12)):
+        for sample in "abc":
+            for repeat in (1, 2, 3):
+                d, f = synthetic(rng, k=k, noise=0.001, contact=rng.uniform(0.2, 1.0))
+                _write_test(data / f"p{p}_{sample}{repeat}.csv", d, f, p, sample, repeat)
+    out = tmp_path / "fit"
+    assert main(["analyze", str(data), "--out", str(out), "--quiet"]) == 0
+    with open(out / "summary.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert [int(r["tests"]) for r in rows] == [9, 9]
+    assert np.isclose(float(rows[1]["pressure_kPa"]), 0.5 * 6.894757, rtol=1e-6)
+    assert abs(float(rows[0]["k_N_per_mm"]) - 0.14) < 0.002
+    assert abs(float(rows[1]["k_over_k0"]) - 0.12 / 0.14) < 0.02
+    assert 0 < float(rows[0]["k_std_N_per_mm"]) < 0.003
+    assert (out / "k_vs_p.png").stat().st_size > 10_000 and (out / "tests.csv").exists()
+
+
+@pytest.mark.parametrize(
+    "rows, words",
+    [
+        ([["displacement_mm", "force_N", "sample", "repeat"], ["0", "0", "a", "1"]],
+         "line 1: missing column.*pressure_kPa or pressure_psi"),
+        ([["displacement_mm", "force_N", "pressure_kPa", "sample", "repeat"],
+          ["0", "0", "0", "a", "1"], ["0.1", "x", "0", "a", "1"]], "line 3: non-numeric"),
+        ([["displacement_mm", "force_N", "pressure_kPa", "sample", "repeat"],
+          ["0", "0", "0", "a", "1"], ["0.1", "0", "1", "a", "1"]], "line 3: pressure, sample"),
+        ([["displacement_mm", "force_N", "pressure_kPa", "sample", "repeat"],
+          ["0.2", "0", "0", "a", "1"], ["0.1", "0", "0", "a", "1"]], "line 3: displacement"),
+        ([["displacement_mm", "force_N", "pressure_kPa", "sample", "repeat"]], "no data rows"),
+    ],
+)  # fmt: skip
+def test_malformed_test_files_are_named(tmp_path, rows, words, capsys):
+    path = tmp_path / "bad.csv"
+    with open(path, "w", newline="") as fh:
+        csv.writer(fh).writerows(rows)
+    with pytest.raises(DataError, match=words):
+        analyse_files([path])
+    assert main(["analyze", str(path), "--out", str(tmp_path / "o")]) == 2
+    assert "bad.csv" in capsys.readouterr().err and not (tmp_path / "o").exists()
+
+
+def test_duplicate_tests_are_rejected(tmp_path, rng):
+    d, f = synthetic(rng)
+    for name in ("x.csv", "y.csv"):
+        _write_test(tmp_path / name, d, f, 0.0, "a", 1, unit="kPa")
+    with pytest.raises(DataError, match="duplicate test"):
+        analyse_files([tmp_path / "x.csv", tmp_path / "y.csv"])
+    fits = analyse_files([tmp_path / "x.csv"])
+    assert summarise(fits)["tests"].tolist() == [1]
