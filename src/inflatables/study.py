@@ -1,0 +1,161 @@
+"""Studies: lists of simulation cases, cached on disk, run in parallel.
+
+A :class:`Case` is one call of :func:`~inflatables.simulation.simulate` on one mesh seed:
+particle, model, pressures (kPa), mesh size, seed, protocol overrides and solver options.
+Its :meth:`Case.key` hashes every input and the package version, so a result is reused
+only by the very same case of the same version. :func:`run_study` looks each case up in
+the cache folder, runs the missing ones on an executor and stores each result as soon as
+it arrives (written to a temporary file and renamed, so a killed study leaves only whole
+results); a re-run resumes where it stopped and a finished study re-renders at once.
+
+The executor is anything with the :class:`concurrent.futures.Executor` interface: by
+default a local process pool with ``jobs`` workers (``jobs = 1`` runs here), and e.g.
+``distributed.Client(...).get_executor()`` runs the same study on a Dask cluster. A case
+and its result are plain picklable data.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import time
+from collections.abc import Sequence
+from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+from .geometry import TypeI
+from .models.continuum import ContinuumModel
+from .models.network import SpringModel
+from .protocol import SolverOptions
+
+
+@dataclass(frozen=True)
+class Case:
+    """One simulation of a study (lengths mm, pressures kPa)."""
+
+    particle: TypeI
+    model: SpringModel | ContinuumModel
+    pressures_kpa: tuple[float, ...]
+    mesh_size: float = 1.0
+    seed: int = 0
+    protocol: tuple[tuple[str, object], ...] = ()  # Protocol overrides as (name, value)
+    solver: SolverOptions = field(default_factory=SolverOptions)
+    label: str = ""  # for tables and figures; not part of the key
+
+    def inputs(self) -> dict:
+        """Every input that determines the result, as JSON-ready values."""
+        return {
+            "particle": self.particle.describe(),
+            "model": self.model.describe(),
+            "pressures_kPa": [float(p) for p in self.pressures_kpa],
+            "mesh_size_mm": float(self.mesh_size),
+            "seed": int(self.seed),
+            "protocol": {k: v for k, v in self.protocol},
+            "solver": asdict(self.solver),
+            "version": __version__,
+        }
+
+    def key(self) -> str:
+        text = json.dumps(self.inputs(), sort_keys=True, default=_plain)
+        return hashlib.sha256(text.encode()).hexdigest()[:24]
+
+
+def _plain(value):
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
+
+
+def run_case(case: Case) -> dict:
+    """Simulate one case (one process, one core) and return its result as plain data."""
+    from .simulation import simulate
+
+    start = time.perf_counter()
+    result = simulate(
+        case.particle, case.model, list(case.pressures_kpa), trials=1, seed=case.seed,
+        mesh_size=case.mesh_size, solver=case.solver, protocol=dict(case.protocol), jobs=1,
+    )  # fmt: skip
+    table = {k: np.asarray(v).tolist() for k, v in result.table().items()}
+    curve = result.curves[0]
+    return {
+        "inputs": case.inputs(),
+        "label": case.label,
+        "table": table,
+        "forces": [r.forces.tolist() for r in curve.records],
+        "closures_mm": [r.closures.tolist() for r in curve.records],
+        "mesh": curve.mesh_counts,
+        "model": curve.model_summary,
+        "wall_time_s": time.perf_counter() - start,
+        "host_pid": os.getpid(),
+    }
+
+
+def _store(path: Path, result: dict) -> dict:
+    """Write ``result`` atomically; return it as it reads back (tuples become lists), so
+    fresh and cached results are the same data."""
+    text = json.dumps(result, default=_plain)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+    return json.loads(text)
+
+
+def run_study(
+    cases: Sequence[Case],
+    cache: Path,
+    jobs: int = 1,
+    executor: Executor | None = None,
+    progress: bool = False,
+) -> list[dict]:
+    """Results of ``cases`` in order, from ``cache`` where present, else computed.
+
+    ``executor``: any concurrent.futures executor (None: a process pool of ``jobs``
+    workers, or this process when ``jobs == 1``). Each result is stored in ``cache`` the
+    moment it arrives, so an interrupted study loses at most the cases in flight.
+    """
+    if not (isinstance(jobs, int) and jobs >= 1):
+        raise ValueError(f"jobs = {jobs!r}: must be an integer >= 1")
+    cache = Path(cache)
+    cache.mkdir(parents=True, exist_ok=True)
+    paths = [cache / f"{case.key()}.json" for case in cases]
+    results: list[dict | None] = [None] * len(cases)
+    for i, path in enumerate(paths):
+        if path.exists():
+            try:
+                results[i] = json.loads(path.read_text())
+            except ValueError:  # a foreign or damaged file: recompute it
+                results[i] = None
+    todo = [i for i, r in enumerate(results) if r is None]
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(cases), initial=len(cases) - len(todo), unit="case", desc="study")
+    try:
+        if todo and executor is None and jobs == 1:
+            for i in todo:
+                results[i] = _store(paths[i], run_case(cases[i]))
+                if bar:
+                    bar.update(1)
+        elif todo:
+            own = executor is None
+            pool = executor or ProcessPoolExecutor(max_workers=min(jobs, len(todo)))
+            try:
+                futures = {pool.submit(run_case, cases[i]): i for i in todo}
+                for future in as_completed(futures):
+                    i = futures[future]
+                    results[i] = _store(paths[i], future.result())
+                    if bar:
+                        bar.update(1)
+            finally:
+                if own:
+                    pool.shutdown(cancel_futures=True)
+    finally:
+        if bar:
+            bar.close()
+    return results

@@ -1,0 +1,74 @@
+"""Studies: cache keys, resuming an interrupted study, swappable executors."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+from inflatables.geometry import TypeI
+from inflatables.models.network import SpringModel
+from inflatables.study import Case, run_study
+
+HERE = Path(__file__).resolve().parent
+
+
+def small_cases() -> list[Case]:
+    """Four quick spring-network cases (2 mm mesh, 0 and 2 kPa; a few seconds each)."""
+    return [
+        Case(TypeI.from_ratios(r_over_t=rt), SpringModel(a=a), (0.0, 2.0), mesh_size=2.0,
+             seed=1, label=f"r/t={rt} a={a}")
+        for rt in (0.0, 1.0) for a in (0.0, 1.0)
+    ]  # fmt: skip
+
+
+def test_case_keys_cover_every_input():
+    a, b = small_cases()[:2]
+    assert a.key() != b.key() and a.key() == small_cases()[0].key()
+    relabelled = Case(a.particle, a.model, a.pressures_kpa, a.mesh_size, a.seed, label="x")
+    assert relabelled.key() == a.key()  # the label is not an input
+    assert Case(a.particle, a.model, a.pressures_kpa, a.mesh_size, seed=2).key() != a.key()
+    assert Case(a.particle, a.model, (0.0, 2.5), a.mesh_size, a.seed).key() != a.key()
+
+
+def test_killed_study_resumes_without_recomputing(tmp_path):
+    """Terminate a study after its first case is stored, resume it: the stored cases are
+    not recomputed (their files untouched) and the results equal an uninterrupted run."""
+    cache = tmp_path / "cache"
+    script = (
+        f"import sys; sys.path.insert(0, {str(HERE)!r}); import test_study; "
+        "from inflatables.study import run_study; "
+        "run_study(test_study.small_cases(), sys.argv[1], jobs=1)"
+    )
+    proc = subprocess.Popen([sys.executable, "-c", script, str(cache)])
+    deadline = time.time() + 300
+    while time.time() < deadline and proc.poll() is None:
+        if cache.exists() and len(list(cache.glob("*.json"))) >= 1:
+            break
+        time.sleep(0.05)
+    proc.terminate()
+    proc.wait(30)
+    done = {p.name: p.stat().st_mtime_ns for p in cache.glob("*.json")}
+    assert 1 <= len(done) < 4, f"{len(done)} cases finished before the kill"
+    assert not list(cache.glob(".*.tmp"))  # nothing half-written is left as a result
+    resumed = run_study(small_cases(), cache, jobs=1)
+    for name, mtime in done.items():
+        assert (cache / name).stat().st_mtime_ns == mtime  # reused, not recomputed
+    assert len(list(cache.glob("*.json"))) == 4
+    with ProcessPoolExecutor(2) as pool:  # any concurrent.futures executor (gmsh: processes)
+        fresh = run_study(small_cases(), tmp_path / "fresh", executor=pool)
+    for a, b in zip(resumed, fresh, strict=True):
+        assert a["inputs"] == b["inputs"]
+        assert np.allclose(a["table"]["k_N_per_mm"], b["table"]["k_N_per_mm"], rtol=1e-9)
+        assert np.allclose(np.concatenate(a["forces"]), np.concatenate(b["forces"]), rtol=1e-9)
+    start = time.perf_counter()
+    again = run_study(small_cases(), cache, jobs=2)
+    assert time.perf_counter() - start < 1.0  # a finished study re-renders at once
+    assert [r["label"] for r in again] == [c.label for c in small_cases()]
+    stored = json.loads((cache / f"{small_cases()[0].key()}.json").read_text())
+    assert stored["inputs"]["version"] and stored["wall_time_s"] > 0
