@@ -184,6 +184,8 @@ _SWEEP: _Sweep | None = None  # set before forking workers (copy-on-write)
 #: Passes per step for frictional plates (lagged normal pressure) and their tolerance,
 #: relative to the largest contact pressure (1e-4 changes k by < 1e-6 relative).
 LAG_ITERATIONS, LAG_TOLERANCE = 30, 1e-4
+#: Force tolerance of the passes before the lagged pressure settles, x the final one.
+LAG_LOOSE = 1e4
 #: Plain passes before a lagged pressure whose change stops halving is under-relaxed
 #: (see FlatPlates.relagged).
 LAG_PLAIN, LAG_RELAXATION = 4, 0.5
@@ -192,17 +194,19 @@ MAX_CUTS = 6
 
 
 def _equilibrium(
-    energy, x0, sweep: _Sweep, linear: Cholesky, what: str, secants=None, reuse_base: bool = False
-):
+    energy, x0, sweep: _Sweep, linear: Cholesky, what: str, secants=None, reuse_base: bool = False,
+    tol: float | None = None,
+):  # fmt: skip
+    tol = sweep.tol if tol is None else tol
     result = minimize(
-        energy, x0, sweep.solver.method, sweep.tol, max_time=sweep.solver.max_time,
+        energy, x0, sweep.solver.method, tol, max_time=sweep.solver.max_time,
         linear=linear, max_iterations=sweep.solver.max_iterations, max_step=sweep.max_step,
         secants=secants, reuse_base=reuse_base, fixed=sweep.built.fixed,
     )  # fmt: skip
     if not result.converged:
         raise ConvergenceError(
             f"{what}: {result.message} (max force {result.max_force:.3e} N, tolerance "
-            f"{sweep.tol:.3e} N)", result,
+            f"{tol:.3e} N)", result,
         )  # fmt: skip
     return result
 
@@ -232,18 +236,29 @@ def _compress(sweep: _Sweep, pressure: float, x_inflated: np.ndarray, linear=Non
         # Frictional plates repeat the step until their lagged normal pressure settles.
         if predict:
             x = _extrapolate(history, float(delta))
+        # While the lagged pressure is still moving, a pass is solved to a looser force
+        # tolerance (LAG_LOOSE x): the pressure it implies is already accurate to far
+        # better than LAG_TOLERANCE; the settled pass is then finished to the full one.
         previous, stalled = np.inf, False
+        lagged = getattr(plates, "lagged", False)
         for lag in range(LAG_ITERATIONS):
             energy = Total((sweep.built.elastic, load, plates))
+            loose = sweep.tol * LAG_LOOSE if lagged else None
             res = _equilibrium(
-                energy, x, sweep, linear, what, secants, reuse_base=step > 0 or lag > 0
+                energy, x, sweep, linear, what, secants, step > 0 or lag > 0, tol=loose
             )
             x = res.x
             iters.append(res.iterations)
             seconds += res.wall_time
             _count(counters, res.stats)
-            change = plates.lag_change(x)
+            change = plates.lag_change(x) if lagged else 0.0
             if change <= LAG_TOLERANCE:
+                if lagged:
+                    res = _equilibrium(energy, x, sweep, linear, what, secants, True)
+                    x = res.x
+                    iters[-1] += res.iterations
+                    seconds += res.wall_time
+                    _count(counters, res.stats)
                 break
             stalled = stalled or (lag >= LAG_PLAIN and change > 0.5 * previous)
             plates = plates.relagged(x, LAG_RELAXATION if stalled else 1.0)

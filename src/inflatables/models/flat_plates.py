@@ -46,6 +46,11 @@ class FlatPlates:
     anchors: np.ndarray | None = None  # (F, Q, 2)
     lag_pressure: np.ndarray | None = None  # (F, Q) lagged normal pressure, MPa
 
+    @property
+    def lagged(self) -> bool:
+        """Whether the energy depends on the lagged normal pressure (friction is on)."""
+        return self.mu > 0
+
     # -- state changes ---------------------------------------------------------------------
     def moved(self, left: float | None, right: float) -> FlatPlates:
         return replace(self, left=None if self.left is None else float(left), right=float(right))
