@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.integrate import quad
 
 from conftest import finite_difference_gradient, finite_difference_hessian, sampled_dofs
+from inflatables.analytic import thick_sphere_pressure, uniaxial_nominal_stress
 from inflatables.energy import Total
 from inflatables.geometry import TypeI
 from inflatables.mesh import mirror_eighth
@@ -47,7 +47,7 @@ def test_hyperelastic_gradient_and_hessian(p2_block, rng, material):
 @pytest.mark.parametrize("material", LAWS, ids=lambda m: m.law)
 def test_uniaxial_nominal_stress_matches_the_closed_form(p2_block, material):
     """Block [0, 2]^3 mm, symmetry planes held, top face stretched; lateral faces free."""
-    side, c = 2.0, np.array(material.constants)
+    side = 2.0
     term = hyperelastic(p2_block, material)
     X = p2_block.nodes
     top = np.abs(X[:, 2] - side) < 1e-9
@@ -57,26 +57,8 @@ def test_uniaxial_nominal_stress_matches_the_closed_form(p2_block, material):
         x = X * np.array([lam**-0.5, lam**-0.5, lam])
         result = newton_minimize(term, x, 1e-12, fixed=fixed).require()
         nominal = term.value_and_gradient(result.x)[1][top, 2].sum() / side**2
-        i1 = lam**2 + 2 / lam
-        if material.law == "yeoh":
-            w1, w2 = c[0] + 2 * c[1] * (i1 - 3) + 3 * c[2] * (i1 - 3) ** 2, 0.0
-        else:
-            w1, w2 = c[0], (c[1] if material.law == "mooney-rivlin" else 0.0)
-        exact = 2 * (lam - lam**-2) * (w1 + w2 / lam)  # incompressible uniaxial tension
+        exact = uniaxial_nominal_stress(material, lam)  # incompressible uniaxial tension
         assert abs(nominal / exact - 1) < 2e-3  # K = 1000 mu: measured 3e-4 to 1e-3
-
-
-def _sphere_pressure(stretch, inner, outer, mu):
-    """Closed form: p = int_a^b 2 mu (l^2 - l^-4) dr / r for an incompressible
-    neo-Hookean thick sphere, l = r / (r^3 - a^3 + A^3)^(1/3)."""
-    a = stretch * inner
-    c = a**3 - inner**3
-    b = (outer**3 + c) ** (1 / 3)
-
-    def lam(r):
-        return r / (r**3 - c) ** (1 / 3)
-
-    return quad(lambda r: 2 * mu * (lam(r) ** 2 - lam(r) ** -4) / r, a, b, epsrel=1e-12)[0]
 
 
 def test_thick_sphere_inflation_matches_the_closed_form():
@@ -89,7 +71,7 @@ def test_thick_sphere_inflation_matches_the_closed_form():
     for p in (0.01, 0.03, 0.04):  # inner stretch up to 1.36
         x = newton_minimize(Total((energy, PressureLoad(volume, p))), x, 1e-12, fixed=fixed).x
         stretch = np.linalg.norm(x[mesh.cavity_nodes], axis=1).mean() / inner
-        assert abs(_sphere_pressure(stretch, inner, outer, mu) / p - 1) < 2e-3
+        assert abs(thick_sphere_pressure(stretch, inner, outer, mu) / p - 1) < 2e-3
 
 
 def test_quadratic_cavity_volume_and_its_derivatives(rng):
@@ -209,3 +191,18 @@ def test_limit_point_is_recognised_from_the_pressure_volume_path():
     early = _limit_diagnosis(list(zip(p[:3], v[:3], strict=True)))  # slope still 69%
     assert "not a limit point" in early
     assert "Too few" in _limit_diagnosis([(0.0, 1.0), (0.1, 2.0)])
+
+
+def test_compression_increments_are_cut_when_they_do_not_converge():
+    """With Newton limited to 6 iterations per pass, some 0.35 mm closures fail and are
+    halved; the curve completes and k agrees with the uncut run to 1e-4 (the friction path
+    is finer, so not exactly)."""
+    spec = TypeI.from_ratios(r_over_t=2.0)
+    model = ContinuumModel()
+    mesh = mesh_particle(spec, 2.0, 0, **model.mesh_options)
+    protocol = Protocol((0.0,))
+    plain = run_curve(spec, model, mesh, protocol, SolverOptions(), jobs=1)
+    cut = run_curve(spec, model, mesh, protocol, SolverOptions(max_iterations=6), jobs=1)
+    assert plain.solver_stats["cuts"] == 0 and cut.solver_stats["cuts"] >= 1  # measured 3
+    assert np.isclose(cut.k0, plain.k0, rtol=1e-4)  # measured 8e-6
+    assert len(cut.records[0].forces) == len(plain.records[0].forces)  # protocol closures only

@@ -211,6 +211,58 @@ def _equilibrium(
     return result
 
 
+def _close(sweep, load, plates, left0, right0, x, history, delta, step, what, secants, linear,
+           predict):  # fmt: skip
+    """Equilibrium with the plates closed by ``delta`` (mm) from first contact, repeated
+    until a frictional contact pressure settles; returns the committed plates and state."""
+    plates = plates.moved(None if left0 is None else left0 + delta / 2, right0 - delta / 2)
+    what = (
+        f"{what} (closure {delta:.4g} mm)" if not np.isclose(delta, sweep.closures[step]) else what
+    )
+    # Rough plates: start from the previous equilibrium, as FIRE does in the paper
+    # (on the corrugated lattice a predictor can select a neighbouring local
+    # minimum). Flat plates (``predict_compression``): a linear predictor from the
+    # last two equilibria, which halves the Newton iterations of a step.
+    # After the first step the quasi-Newton base is the exact Hessian factorised
+    # near the previous equilibrium, which saves a factorisation per step.
+    # Frictional plates repeat the step until their lagged normal pressure settles;
+    # while it is still moving, a pass is solved to a looser force tolerance
+    # (LAG_LOOSE x): the pressure it implies is already far more accurate than
+    # LAG_TOLERANCE; the settled pass is then finished to the full tolerance.
+    if predict:
+        x = _extrapolate(history, float(delta))
+    iterations, seconds, counters = 0, 0.0, {}
+    previous, stalled = np.inf, False
+    lagged = getattr(plates, "lagged", False)
+    for lag in range(LAG_ITERATIONS):
+        energy = Total((sweep.built.elastic, load, plates))
+        loose = sweep.tol * LAG_LOOSE if lagged else None
+        res = _equilibrium(energy, x, sweep, linear, what, secants, step > 0 or lag > 0, tol=loose)
+        x = res.x
+        iterations += res.iterations
+        seconds += res.wall_time
+        _count(counters, res.stats)
+        change = plates.lag_change(x) if lagged else 0.0
+        if change <= LAG_TOLERANCE:
+            if lagged:
+                res = _equilibrium(energy, x, sweep, linear, what, secants, True)
+                x = res.x
+                iterations += res.iterations
+                seconds += res.wall_time
+                _count(counters, res.stats)
+            break
+        stalled = stalled or (lag >= LAG_PLAIN and change > 0.5 * previous)
+        plates = plates.relagged(x, LAG_RELAXATION if stalled else 1.0)
+        previous = change
+    else:
+        raise ConvergenceError(
+            f"{what}: the contact pressure of the frictional plates did not settle in "
+            f"{LAG_ITERATIONS} passes (last change {change:.2e} > {LAG_TOLERANCE})"
+        )
+    return {"x": x, "plates": plates.committed(x), "result": res, "iterations": iterations,
+            "seconds": seconds, "counters": counters}  # fmt: skip
+
+
 def _compress(sweep: _Sweep, pressure: float, x_inflated: np.ndarray, linear=None) -> dict:
     """Bring the plates to contact and close them step by step at fixed pressure."""
     linear = linear or Cholesky(dof_permutation(sweep.ordering))
@@ -225,51 +277,31 @@ def _compress(sweep: _Sweep, pressure: float, x_inflated: np.ndarray, linear=Non
     counters: dict[str, float] = {}
     factor = sweep.built.force_factor
     for step, delta in enumerate(sweep.closures):
-        plates = plates.moved(None if left0 is None else left0 + delta / 2, right0 - delta / 2)
         what = f"compression by {delta:.3g} mm at {mpa_to_kpa(pressure):.4g} kPa"
-        # Rough plates: start from the previous equilibrium, as FIRE does in the paper
-        # (on the corrugated lattice a predictor can select a neighbouring local
-        # minimum). Flat plates (``predict_compression``): a linear predictor from the
-        # last two equilibria, which halves the Newton iterations of a step.
-        # After the first step the quasi-Newton base is the exact Hessian factorised
-        # near the previous equilibrium, which saves a factorisation per step.
-        # Frictional plates repeat the step until their lagged normal pressure settles.
-        if predict:
-            x = _extrapolate(history, float(delta))
-        # While the lagged pressure is still moving, a pass is solved to a looser force
-        # tolerance (LAG_LOOSE x): the pressure it implies is already accurate to far
-        # better than LAG_TOLERANCE; the settled pass is then finished to the full one.
-        previous, stalled = np.inf, False
-        lagged = getattr(plates, "lagged", False)
-        for lag in range(LAG_ITERATIONS):
-            energy = Total((sweep.built.elastic, load, plates))
-            loose = sweep.tol * LAG_LOOSE if lagged else None
-            res = _equilibrium(
-                energy, x, sweep, linear, what, secants, step > 0 or lag > 0, tol=loose
-            )
-            x = res.x
-            iters.append(res.iterations)
-            seconds += res.wall_time
-            _count(counters, res.stats)
-            change = plates.lag_change(x) if lagged else 0.0
-            if change <= LAG_TOLERANCE:
-                if lagged:
-                    res = _equilibrium(energy, x, sweep, linear, what, secants, True)
-                    x = res.x
-                    iters[-1] += res.iterations
-                    seconds += res.wall_time
-                    _count(counters, res.stats)
-                break
-            stalled = stalled or (lag >= LAG_PLAIN and change > 0.5 * previous)
-            plates = plates.relagged(x, LAG_RELAXATION if stalled else 1.0)
-            previous = change
-        else:
-            raise ConvergenceError(
-                f"{what}: the contact pressure of the frictional plates did not settle in "
-                f"{LAG_ITERATIONS} passes (last change {change:.2e} > {LAG_TOLERANCE})"
-            )
-        plates = plates.committed(x)
-        history.append((float(delta), x))
+        # A closure increment that does not converge is halved (MAX_CUTS times at most);
+        # the intermediate closures are solved and committed in turn, so friction sees a
+        # finer loading path, and only the protocol's closures are recorded.
+        targets, cuts, start_delta = [float(delta)], 0, history[-1][0]
+        while targets:
+            target = targets[-1]
+            try:
+                out = _close(sweep, load, plates, left0, right0, x, history, target, step, what,
+                             secants, linear, predict)  # fmt: skip
+            except ConvergenceError:
+                if cuts >= MAX_CUTS:
+                    raise
+                cuts += 1
+                targets.append(0.5 * (start_delta + target))
+                continue
+            targets.pop()
+            x, plates, res = out["x"], out["plates"], out["result"]
+            iters.append(out["iterations"])
+            seconds += out["seconds"]
+            for key, value in out["counters"].items():
+                counters[key] = counters.get(key, 0) + value
+            history.append((target, x))
+            start_delta = target
+        counters["cuts"] = counters.get("cuts", 0) + cuts
         f_right, f_left = plates.plate_forces(x)
         forces.append(factor * f_right)
         others.append(factor * f_left)

@@ -243,7 +243,8 @@ def run(args: argparse.Namespace) -> int:
         return _fail(f"{exc}; no results were written", EXIT_FAILED)
     if not args.quiet:
         _describe(result, args)
+        sections = ", strain_section*.png" if isinstance(model, ContinuumModel) else ""
         print(f"wrote {out}/ (results.csv, force_displacement.csv, inputs.json, "
-              f"k_over_k0.png{', vtu/' if not args.no_vtu else ''}) in "
+              f"k_over_k0.png{sections}{', vtu/' if not args.no_vtu else ''}) in "
               f"{result.wall_time:.1f} s")  # fmt: skip
     return 0
