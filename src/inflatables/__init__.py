@@ -6,7 +6,7 @@ Units inside the package: N, mm, MPa (energies in N*mm, stiffness in N/mm).
 __version__ = "0.1.0"
 
 from .energy import Total  # noqa: E402
-from .geometry import GeometryError, TypeI  # noqa: E402
+from .geometry import GeometryError, TypeI, TypeII  # noqa: E402
 from .mesh import Mesh  # noqa: E402
 from .meshing import MeshingError, mesh_particle  # noqa: E402
 from .models.network import SpringModel  # noqa: E402
@@ -30,6 +30,7 @@ __all__ = [
     "SpringModel",
     "Total",
     "TypeI",
+    "TypeII",
     "cavity_volume",
     "mesh_particle",
     "minimize",

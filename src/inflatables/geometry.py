@@ -304,3 +304,192 @@ class TypeI:
             "h_over_t": self.h_over_t,
             "R_over_t": self.R_over_t,
         }
+
+
+@dataclass(frozen=True)
+class TypeII:
+    """A type II particle: a disc with an annular cavity around a central pillar (mm).
+
+    The solid is a cylinder of radius R and height H with outer corners filleted by r.
+    The cavity is the ring ``Ra < rho < R - t``, ``|z| < H/2 - t_cap``: the pillar of
+    radius Ra joins the top and bottom walls (thickness ``t_cap``, default t), the outer
+    wall has thickness t. The cavity's outer corners (at rho = R - t) follow
+    ``cavity_corner`` as for type I (``"same-radius"``: min(r, H/2 - t_cap, half the ring
+    width); ``"offset"``: max(r - t, 0)); its inner corners, where the pillar meets the
+    walls, are rounded by ``pillar_fillet_radius`` (default: r, capped the same way, the
+    "fillets of radius r" of the cavity's corners). The inlet channels in the pillar are
+    too small to model. The paper's particles: H = 10 mm, R = 20 mm, 6 <= Ra <= 12 mm,
+    1 < t < 4 mm, 0.1 < r < 3 mm.
+    """
+
+    height: float = 10.0
+    radius: float = 20.0
+    thickness: float = 2.0
+    fillet_radius: float = 3.0
+    pillar_radius: float = 12.0
+    cavity_fillet_radius: float | None = field(default=None)
+    pillar_fillet_radius: float | None = field(default=None)
+    cap_thickness: float | None = field(default=None)
+    cavity_corner: str = "same-radius"
+
+    kind = "II"
+
+    def __post_init__(self) -> None:
+        H, R, t, r, ra = (
+            self.height,
+            self.radius,
+            self.thickness,
+            self.fillet_radius,
+            self.pillar_radius,
+        )
+        _positive("height H", H)
+        _positive("radius R", R)
+        _positive("thickness t", t)
+        _positive("pillar_radius Ra", ra)
+        if self.cap_thickness is not None:
+            _positive("cap_thickness", self.cap_thickness)
+        if self.cavity_corner not in CAVITY_CORNERS:
+            raise GeometryError(
+                f"cavity_corner = {self.cavity_corner!r}: allowed values are "
+                f"{', '.join(CAVITY_CORNERS)}"
+            )
+        if not (math.isfinite(r) and r >= 0):
+            raise GeometryError(f"fillet_radius r = {r!r} mm: must be >= 0 mm")
+        if t >= R:
+            raise GeometryError(f"thickness t = {t:g} mm: must be < radius R = {R:g} mm")
+        if ra >= R - t:
+            raise GeometryError(
+                f"pillar_radius Ra = {ra:g} mm: the cavity Ra < rho < R - t needs Ra < R - t "
+                f"= {R - t:g} mm (allowed 0 < Ra < {R - t:g} mm)"
+            )
+        tc = self.cap
+        if 2 * tc >= H:
+            raise GeometryError(
+                f"cap thickness = {tc:g} mm: the two walls need 2 x {tc:g} < H = {H:g} mm "
+                f"(allowed 0 < t < {H / 2:g} mm)"
+            )
+        if r > H / 2 or r > R:
+            raise GeometryError(
+                f"fillet_radius r = {r:g} mm: must lie in [0, min(H/2, R)] = "
+                f"[0, {min(H / 2, R):g}] mm"
+            )
+        width, half = R - t - ra, H / 2 - tc
+        co, ci = self.cavity_radius_corner, self.pillar_radius_corner
+        for name, c in (("cavity_fillet_radius", co), ("pillar_fillet_radius", ci)):
+            if not (math.isfinite(c) and 0 <= c <= half):
+                raise GeometryError(
+                    f"{name} = {c!r} mm: must lie in [0, H/2 - t_cap] = [0, {half:g}] mm"
+                )
+        if co + ci > width + 1e-12:
+            raise GeometryError(
+                f"cavity_fillet_radius + pillar_fillet_radius = {co + ci:g} mm: the two cavity "
+                f"corners must fit the ring width R - t - Ra = {width:g} mm"
+            )
+        if r > 0:
+            wall = min_wall(self.outer_profile(), self.cavity_profile())
+            if wall < 0.1 * min(t, tc):
+                raise GeometryError(
+                    f"cavity_fillet_radius = {co:g} mm does not fit inside the outer fillet "
+                    f"r = {r:g} mm: the corner wall would be only {wall:.3g} mm thick (< t/10)"
+                )
+
+    @classmethod
+    def from_ratios(
+        cls,
+        r_over_t: float = 1.5,
+        Ra_over_t: float = 6.0,  # noqa: N803 - the paper's symbols
+        R_over_t: float = 10.0,  # noqa: N803
+        h_over_t: float = 5.0,
+        thickness: float = 2.0,
+        **kwargs,
+    ) -> TypeII:
+        """Build from the authors' label-key ratios and the length scale ``thickness`` (mm)."""
+        _positive("thickness t", thickness)
+        return cls(
+            height=h_over_t * thickness, radius=R_over_t * thickness, thickness=thickness,
+            fillet_radius=r_over_t * thickness, pillar_radius=Ra_over_t * thickness, **kwargs,
+        )  # fmt: skip
+
+    def scaled(self, factor: float) -> TypeII:
+        """The same shape with every length multiplied by ``factor``."""
+        _positive("scale factor", factor)
+
+        def s(v):
+            return None if v is None else v * factor
+
+        return replace(
+            self, height=self.height * factor, radius=self.radius * factor,
+            thickness=self.thickness * factor, fillet_radius=self.fillet_radius * factor,
+            pillar_radius=self.pillar_radius * factor,
+            cavity_fillet_radius=s(self.cavity_fillet_radius),
+            pillar_fillet_radius=s(self.pillar_fillet_radius), cap_thickness=s(self.cap_thickness),
+        )  # fmt: skip
+
+    @property
+    def cap(self) -> float:
+        return self.thickness if self.cap_thickness is None else float(self.cap_thickness)
+
+    def _corner_limit(self) -> float:
+        return min(
+            self.height / 2 - self.cap, (self.radius - self.thickness - self.pillar_radius) / 2
+        )
+
+    @property
+    def cavity_radius_corner(self) -> float:
+        """Radius (mm) of the cavity's outer corners, at rho = R - t."""
+        if self.cavity_fillet_radius is not None:
+            return float(self.cavity_fillet_radius)
+        if self.cavity_corner == "same-radius":
+            return min(self.fillet_radius, self._corner_limit())
+        return max(self.fillet_radius - self.thickness, 0.0)
+
+    @property
+    def pillar_radius_corner(self) -> float:
+        """Radius (mm) of the cavity's inner corners, where the pillar meets the walls."""
+        if self.pillar_fillet_radius is not None:
+            return float(self.pillar_fillet_radius)
+        return min(self.fillet_radius, self._corner_limit())
+
+    @property
+    def r_over_t(self) -> float:
+        return self.fillet_radius / self.thickness
+
+    @property
+    def h_over_t(self) -> float:
+        return self.height / self.thickness
+
+    @property
+    def R_over_t(self) -> float:  # noqa: N802 - the paper's symbol
+        return self.radius / self.thickness
+
+    @property
+    def Ra_over_t(self) -> float:  # noqa: N802 - the paper's symbol
+        return self.pillar_radius / self.thickness
+
+    def outer_profile(self) -> RevolvedProfile:
+        return RevolvedProfile(0.0, self.radius, self.height / 2, self.fillet_radius)
+
+    def cavity_profile(self) -> RevolvedProfile:
+        """The annular cavity: Ra < rho < R - t, |z| < H/2 - t_cap."""
+        return RevolvedProfile(
+            self.pillar_radius, self.radius - self.thickness, self.height / 2 - self.cap,
+            self.cavity_radius_corner, self.pillar_radius_corner,
+        )  # fmt: skip
+
+    def cavity_volume(self) -> float:
+        """Analytic cavity volume (mm^3) of the undeformed particle (Pappus)."""
+        return self.cavity_profile().volume()
+
+    def solid_volume(self) -> float:
+        return self.outer_profile().volume() - self.cavity_volume()
+
+    def describe(self) -> dict[str, float | str]:
+        return {
+            "particle": self.kind, "height_mm": self.height, "radius_mm": self.radius,
+            "thickness_mm": self.thickness, "fillet_radius_mm": self.fillet_radius,
+            "pillar_radius_mm": self.pillar_radius,
+            "cavity_fillet_radius_mm": self.cavity_radius_corner,
+            "pillar_fillet_radius_mm": self.pillar_radius_corner, "cap_thickness_mm": self.cap,
+            "cavity_corner": self.cavity_corner, "r_over_t": self.r_over_t,
+            "Ra_over_t": self.Ra_over_t, "R_over_t": self.R_over_t, "h_over_t": self.h_over_t,
+        }  # fmt: skip

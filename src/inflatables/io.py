@@ -233,7 +233,9 @@ def _title(result) -> str:
     spec, model = result.particle, result.model
     return (
         f"type {spec.kind}, r/t = {spec.r_over_t:g}, H/t = {spec.h_over_t:g}, "
-        f"R/t = {spec.R_over_t:g}; {model.name}"
+        f"R/t = {spec.R_over_t:g}"
+        + (f", Ra/t = {spec.Ra_over_t:g}" if spec.kind == "II" else "")
+        + f"; {model.name}"
         + (f", a = {model.a:g}" if hasattr(model, "a") else "")
         + f"; N_r = {len(result.curves)}"
     )

@@ -86,10 +86,18 @@ def _profile_face(occ, p: RevolvedProfile) -> int:
     return occ.addPlaneSurface([loop])
 
 
-def _surface_point(gmsh, tag: int) -> np.ndarray:
-    lo, hi = gmsh.model.getParametrizationBounds(2, tag)
-    uv = (0.5 * (np.asarray(lo) + np.asarray(hi))).tolist()
-    return np.asarray(gmsh.model.getValue(2, tag, uv))
+def _surface_points(gmsh, tag: int) -> np.ndarray:
+    """Points (K, 3) on a surface's boundary curves (their parametric midpoints).
+
+    The middle of a surface's parameter range need not lie on the surface (a flat ring
+    is parametrised over its bounding square, whose centre is in the hole), but its
+    boundary curves always do.
+    """
+    points = []
+    for _, curve in gmsh.model.getBoundary([(2, tag)], oriented=False):
+        lo, hi = gmsh.model.getParametrizationBounds(1, abs(curve))
+        points.append(gmsh.model.getValue(1, abs(curve), [0.5 * (lo[0] + hi[0])]))
+    return np.asarray(points, dtype=float).reshape(-1, 3)
 
 
 SYMMETRIES = ("full", "eighth")
@@ -161,9 +169,10 @@ def mesh_particle(
                 if np.any((extent < tol) & (np.abs(lo[:3]) < tol)):
                     groups["symmetry"].append(tag)
                     continue
-                x, y, z = _surface_point(gmsh, tag)
-                d = np.min(np.hypot(samples[:, 0] - math.hypot(x, y), samples[:, 1] - z))
-                groups["cavity" if d < 1e-3 * scale else "outer"].append(tag)
+                pts = _surface_points(gmsh, tag)
+                rho = np.hypot(pts[:, 0], pts[:, 1])
+                d = np.hypot(samples[None, :, 0] - rho[:, None], samples[None, :, 1] - pts[:, 2:3])
+                groups["cavity" if d.min(axis=1).max() < 1e-3 * scale else "outer"].append(tag)
             if not groups["cavity"] or not groups["outer"]:
                 raise MeshingError("could not identify the cavity and outer surfaces")
             if eighth and len(groups["symmetry"]) < 3:
@@ -331,7 +340,7 @@ def mesh_spherical_shell(inner: float, outer: float, mesh_size: float, order: in
                 if np.any((lo[3:] - lo[:3] < tol) & (np.abs(lo[:3]) < tol)):
                     groups["symmetry"].append(tag)
                 else:
-                    r = np.linalg.norm(_surface_point(gmsh, tag))
+                    r = float(np.linalg.norm(_surface_points(gmsh, tag), axis=1).mean())
                     groups["cavity" if abs(r - inner) < abs(r - outer) else "outer"].append(tag)
             gmsh.option.setNumber("Mesh.MeshSizeMax", mesh_size)
             gmsh.option.setNumber("Mesh.MeshSizeMin", 0.1 * mesh_size)

@@ -16,7 +16,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from . import __version__
-from .geometry import TypeI
+from .geometry import TypeI, TypeII
 from .mesh import Mesh
 from .meshing import mesh_particle
 from .models.continuum import ContinuumModel
@@ -42,7 +42,7 @@ def pressures_mpa(pressures) -> np.ndarray:
 class SimulationResult:
     """Everything a simulation produced. Pressures in MPa inside, kPa in :meth:`table`."""
 
-    particle: TypeI
+    particle: TypeI | TypeII
     model: SpringModel | ContinuumModel
     protocol: Protocol
     solver: SolverOptions
@@ -117,7 +117,7 @@ class SimulationResult:
 
 
 def simulate(
-    particle: TypeI | None = None,
+    particle: TypeI | TypeII | None = None,
     model: SpringModel | ContinuumModel | None = None,
     pressures: str | Sequence[float] = PAPER_PRESSURES,
     trials: int = 1,

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from .geometry import TypeI
+from .geometry import TypeI, TypeII
 from .models.continuum import ContinuumModel
 from .models.network import SpringModel
 from .protocol import SolverOptions
@@ -38,7 +38,7 @@ from .protocol import SolverOptions
 class Case:
     """One simulation of a study (lengths mm, pressures kPa)."""
 
-    particle: TypeI
+    particle: TypeI | TypeII
     model: SpringModel | ContinuumModel
     pressures_kpa: tuple[float, ...]
     mesh_size: float = 1.0

@@ -10,7 +10,7 @@ import argparse
 import sys
 from dataclasses import replace
 
-from ..geometry import GeometryError, TypeI
+from ..geometry import GeometryError, TypeI, TypeII
 from ..io import OutputError, check_output_folder
 from ..meshing import MeshingError
 from ..models.continuum import ContinuumModel
@@ -28,11 +28,19 @@ DEFAULT_PRESET = {"neo-hookean": "paper-neo-hookean", "yeoh": "ecoflex-0050-yeoh
 
 def add_args(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("particle (lengths in mm)")
-    g.add_argument("--particle", choices=["I"], default="I", help="particle type (default I)")
-    g.add_argument("--r-over-t", type=float, default=0.0, help="outer fillet r/t (default 0)")
+    g.add_argument("--particle", choices=["I", "II"], default="I",
+                   help="I: hollow cylinder; II: disc with an annular cavity around a "
+                   "central pillar (default I)")  # fmt: skip
+    g.add_argument("--r-over-t", type=float, default=None,
+                   help="outer fillet r/t (default 0 for I, 1.5 for II)")  # fmt: skip
     g.add_argument("--h-over-t", type=float, default=5.0, help="height H/t (default 5)")
-    g.add_argument("--R-over-t", dest="R_over_t", type=float, default=5.0,
-                   help="radius R/t (default 5)")  # fmt: skip
+    g.add_argument("--R-over-t", dest="R_over_t", type=float, default=None,
+                   help="radius R/t (default 5 for I, 10 for II)")  # fmt: skip
+    g.add_argument("--Ra-over-t", dest="Ra_over_t", type=float, default=None,
+                   help="type II: pillar radius Ra/t (default 6)")  # fmt: skip
+    g.add_argument("--pillar-fillet", type=float, default=None,
+                   help="type II: corner radius where the pillar meets the walls, mm "
+                   "(default r, capped to fit the cavity)")  # fmt: skip
     g.add_argument("--t", type=float, default=2.0, help="wall thickness t in mm (default 2)")
     g.add_argument(
         "--cavity-fillet",
@@ -147,6 +155,27 @@ def add_args(p: argparse.ArgumentParser) -> None:
     g.add_argument("--quiet", action="store_true", help="no progress bar or table")
 
 
+def particle_from_args(args: argparse.Namespace):
+    """The particle the options describe (lengths in mm)."""
+    common = dict(
+        h_over_t=args.h_over_t, thickness=args.t, cavity_fillet_radius=args.cavity_fillet,
+        cap_thickness=args.cap_thickness, cavity_corner=args.cavity_corner,
+    )  # fmt: skip
+    if args.particle == "I":
+        if args.Ra_over_t is not None or args.pillar_fillet is not None:
+            raise ValueError("--Ra-over-t and --pillar-fillet apply to --particle II only")
+        return TypeI.from_ratios(
+            r_over_t=0.0 if args.r_over_t is None else args.r_over_t,
+            R_over_t=5.0 if args.R_over_t is None else args.R_over_t, **common,
+        )  # fmt: skip
+    return TypeII.from_ratios(
+        r_over_t=1.5 if args.r_over_t is None else args.r_over_t,
+        Ra_over_t=6.0 if args.Ra_over_t is None else args.Ra_over_t,
+        R_over_t=10.0 if args.R_over_t is None else args.R_over_t,
+        pillar_fillet_radius=args.pillar_fillet, **common,
+    )  # fmt: skip
+
+
 def model_from_args(args: argparse.Namespace):
     """The model the options describe (moduli and constants given in kPa)."""
     if args.model == "springs":
@@ -183,9 +212,10 @@ def _describe(result, args) -> None:
     curve = result.curves[0]
     summary, counts = curve.model_summary, curve.mesh_counts
     softening = f", a = {model.a:g}" if hasattr(model, "a") else ""
-    print(f"type I particle: H = {spec.height:g} mm, R = {spec.radius:g} mm, "
-          f"t = {spec.thickness:g} mm, r = {spec.fillet_radius:g} mm; {model.name}{softening}; "
-          f"{len(result.curves)} trial(s)")  # fmt: skip
+    pillar = f", Ra = {spec.pillar_radius:g} mm" if spec.kind == "II" else ""
+    print(f"type {spec.kind} particle: H = {spec.height:g} mm, R = {spec.radius:g} mm, "
+          f"t = {spec.thickness:g} mm, r = {spec.fillet_radius:g} mm{pillar}; "
+          f"{model.name}{softening}; {len(result.curves)} trial(s)")  # fmt: skip
     print(f"mesh (seed {args.seed}): {counts['nodes']} nodes, {counts['tetrahedra']} "
           f"tetrahedra, {counts['cavity_triangles']} cavity triangles")  # fmt: skip
     if "springs" in summary:
@@ -214,11 +244,7 @@ def run(args: argparse.Namespace) -> int:
     from ..cli import EXIT_BAD_INPUT, EXIT_FAILED
 
     try:
-        spec = TypeI.from_ratios(
-            r_over_t=args.r_over_t, h_over_t=args.h_over_t, R_over_t=args.R_over_t,
-            thickness=args.t, cavity_fillet_radius=args.cavity_fillet,
-            cap_thickness=args.cap_thickness, cavity_corner=args.cavity_corner,
-        )  # fmt: skip
+        spec = particle_from_args(args)
         model = model_from_args(args)
         pressures = parse_pressures(args.pressures)
         solver = SolverOptions(method=args.solver, force_tol=args.force_tol)
