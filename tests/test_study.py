@@ -72,3 +72,35 @@ def test_killed_study_resumes_without_recomputing(tmp_path):
     assert [r["label"] for r in again] == [c.label for c in small_cases()]
     stored = json.loads((cache / f"{small_cases()[0].key()}.json").read_text())
     assert stored["inputs"]["version"] and stored["wall_time_s"] > 0
+
+
+def test_study_command_tabulates_caches_and_rerenders(tmp_path, monkeypatch, capsys):
+    """`inflatables study` on a two-case study (registered for the test): tables, figures,
+    and a second run served from the cache."""
+    import csv
+
+    from inflatables import studies
+    from inflatables.cli import main
+
+    monkeypatch.setitem(studies.STUDIES, "tiny", lambda quick=False: small_cases()[:2])
+    out = tmp_path / "tiny"
+    assert main(["study", "tiny", "--out", str(out), "--quiet"]) == 0
+    with open(out / "summary.csv") as fh:
+        summary = list(csv.DictReader(fh))
+    assert [r["case"] for r in summary] == ["r/t=0.0 a=0.0", "r/t=0.0 a=1.0"]
+    assert all(r["sign_dk_dp"] in "+-" and float(r["R_over_R0_at_p_max"]) > 1 for r in summary)
+    assert (out / "k_over_k0.png").stat().st_size > 10_000 and (out / "radius.png").exists()
+    assert len(list((tmp_path / "tiny.cache").glob("*.json"))) == 2
+    start = time.perf_counter()
+    assert main(["study", "tiny", "--out", str(out), "--quiet"]) == 0
+    assert time.perf_counter() - start < 5.0  # cached: only the tables and figures
+
+
+def test_type_ii_paper_study_has_every_labelled_particle():
+    from inflatables.studies import TYPE_II_LABELS, type_ii_paper, type_ii_particle
+
+    cases = type_ii_paper(quick=True)
+    assert len(cases) == 2 * len(TYPE_II_LABELS) == 26
+    assert type_ii_particle("A").radius == 20.0 and type_ii_particle("P").radius == 40.0
+    assert type_ii_particle("K").thickness == 1.0 and type_ii_particle("M").thickness == 4.0
+    assert np.isclose(type_ii_particle("L").thickness, 20 / 6.67)

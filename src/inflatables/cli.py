@@ -13,8 +13,9 @@ import sys
 from . import __version__
 from .commands import analyze as analyze_command
 from .commands import simulate as simulate_command
+from .commands import study as study_command
 
-COMMANDS = {"simulate": simulate_command, "analyze": analyze_command}
+COMMANDS = {"simulate": simulate_command, "analyze": analyze_command, "study": study_command}
 EXIT_BAD_INPUT, EXIT_FAILED = 2, 3
 
 

@@ -73,3 +73,24 @@ def plot_section(
         ax.set_title(title, fontsize=9)
     fig.savefig(path, dpi=150)
     plt.close(fig)
+
+
+def plot_study(results, path: Path, column: str, label: str) -> None:
+    """One curve per case of a study: ``column`` of each case's table vs p (kPa)."""
+    fig, ax = plt.subplots(figsize=(7.5, 4.5), constrained_layout=True)
+    styles = {}
+    for r in results:
+        name, _, model = r["label"].partition(" ")
+        color = styles.setdefault(name, f"C{len(styles) % 10}")
+        t = r["table"]
+        ax.plot(t["pressure_kPa"], t[column], marker="o", ms=3, color=color,
+                ls="-" if model != "springs" else "--",
+                label=name if model != "springs" else None)  # fmt: skip
+    ax.axhline(1.0, color="0.6", lw=0.8, ls=":")
+    ax.set_xlabel("inflation pressure p (kPa)")
+    ax.set_ylabel(label)
+    top = ax.secondary_xaxis("top", functions=(lambda x: x / PSI_IN_KPA, lambda x: x * PSI_IN_KPA))
+    top.set_xlabel("p (psi)")
+    ax.legend(ncol=2, fontsize=7, title="solid: continuum, dashed: springs", title_fontsize=7)
+    fig.savefig(path, dpi=150)
+    plt.close(fig)

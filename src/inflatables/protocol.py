@@ -35,7 +35,14 @@ from .units import mpa_to_kpa
 
 
 class PressureLimitError(RuntimeError):
-    """The particle cannot be held in equilibrium at a requested pressure."""
+    """The particle cannot be held in equilibrium at a requested pressure.
+
+    ``held_kpa`` is the highest requested pressure that was held (kPa).
+    """
+
+    def __init__(self, message: str, held_kpa: float = 0.0):
+        super().__init__(message)
+        self.held_kpa = held_kpa
 
 
 @dataclass(frozen=True)
@@ -443,7 +450,8 @@ def run_curve(
                 f"{exc}; the highest pressure reached was {held:.4g} kPa. "
                 + _limit_diagnosis(
                     [(q, built.volume_factor * sweep.volume.value(x)) for q, x, _ in inflated]
-                )
+                ),
+                held_kpa=held,
             ) from exc
         x = rigid_align(res.x, mesh.nodes) if built.align else res.x
         if p > 0:

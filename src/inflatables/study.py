@@ -11,7 +11,8 @@ results); a re-run resumes where it stopped and a finished study re-renders at o
 The executor is anything with the :class:`concurrent.futures.Executor` interface: by
 default a local process pool with ``jobs`` workers (``jobs = 1`` runs here), and e.g.
 ``distributed.Client(...).get_executor()`` runs the same study on a Dask cluster. A case
-and its result are plain picklable data.
+and its result are plain picklable data. A case whose particle cannot hold all its
+pressures (a limit point) keeps the pressures it holds and says so in ``limit``.
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ from . import __version__
 from .geometry import TypeI, TypeII
 from .models.continuum import ContinuumModel
 from .models.network import SpringModel
-from .protocol import SolverOptions
+from .protocol import PressureLimitError, SolverOptions
 
 
 @dataclass(frozen=True)
@@ -76,10 +77,22 @@ def run_case(case: Case) -> dict:
     from .simulation import simulate
 
     start = time.perf_counter()
-    result = simulate(
-        case.particle, case.model, list(case.pressures_kpa), trials=1, seed=case.seed,
-        mesh_size=case.mesh_size, solver=case.solver, protocol=dict(case.protocol), jobs=1,
-    )  # fmt: skip
+    pressures, limit = list(case.pressures_kpa), None
+    while True:
+        try:
+            result = simulate(
+                case.particle, case.model, pressures, trials=1, seed=case.seed,
+                mesh_size=case.mesh_size, solver=case.solver, protocol=dict(case.protocol),
+                jobs=1,
+            )  # fmt: skip
+            break
+        except PressureLimitError as exc:
+            # Up to the highest pressure the particle holds (the failure comes from the
+            # inflation sweep, before any compression, so the retry costs little).
+            held = [p for p in pressures if p <= exc.held_kpa * (1 + 1e-12)]
+            if len(held) < 2 or held == pressures:
+                raise
+            pressures, limit = held, {"message": str(exc), "held_kPa": exc.held_kpa}
     table = {k: np.asarray(v).tolist() for k, v in result.table().items()}
     curve = result.curves[0]
     return {
@@ -90,6 +103,7 @@ def run_case(case: Case) -> dict:
         "closures_mm": [r.closures.tolist() for r in curve.records],
         "mesh": curve.mesh_counts,
         "model": curve.model_summary,
+        "limit": limit,  # None, or why the requested pressures were cut short
         "wall_time_s": time.perf_counter() - start,
         "host_pid": os.getpid(),
     }

@@ -1,0 +1,106 @@
+"""Run a named study (a list of simulation cases), cached, in parallel, and tabulate it.
+
+Each case's result is cached under a key of all its inputs and the package version
+(default cache: DIR.cache beside the output folder), so an interrupted study resumes and
+a finished one re-renders at once. Writes DIR/results.csv (one row per case and
+pressure), DIR/summary.csv (per case: the sign of dk/dp at the first pressure, k/k0 and
+R/R0 at the highest pressure held), DIR/k_over_k0.png and DIR/radius.png.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .. import __version__
+from ..io import OutputError, check_output_folder, staged_folder, write_marker, write_table
+from ..studies import STUDIES
+from ..study import run_study
+
+HELP = "run a named study of many cases (cached, parallel): " + ", ".join(STUDIES)
+
+
+def add_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("name", choices=sorted(STUDIES), help="the study")
+    p.add_argument("--quick", action="store_true", help="coarse mesh, three pressures")
+    p.add_argument("--jobs", type=int, default=1, help="cases run in parallel (default 1)")
+    p.add_argument("--cache", default=None, help="cache folder (default: OUT.cache)")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--quiet", action="store_true", help="no progress bar or table")
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..cli import EXIT_BAD_INPUT, EXIT_FAILED
+    from ..plots import plot_study
+
+    start = time.perf_counter()
+    try:
+        if args.jobs < 1:
+            raise ValueError(f"--jobs {args.jobs}: must be >= 1")
+        out = check_output_folder(args.out)
+    except (ValueError, OutputError) as exc:
+        print(f"inflatables study: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    cases = STUDIES[args.name](quick=args.quick)
+    cache = Path(args.cache) if args.cache else out.with_name(out.name + ".cache")
+    try:
+        results = run_study(cases, cache, jobs=args.jobs, progress=not args.quiet)
+    except Exception as exc:  # a case that failed: report it, keep the cache of the others
+        print(f"inflatables study: error: {exc}; finished cases are cached in {cache}",
+              file=sys.stderr)  # fmt: skip
+        return EXIT_FAILED
+    rows, summary = _tables(results)
+    with staged_folder(out) as tmp:
+        write_table(tmp / "results.csv", rows)
+        write_table(tmp / "summary.csv", summary)
+        plot_study(results, tmp / "k_over_k0.png", "k_over_k0", "k / k0")
+        plot_study(results, tmp / "radius.png", "radius_ratio", "R(p) / R")
+        write_marker(tmp, {"tool": "inflatables", "version": __version__, "command": "study",
+                           "study": args.name, "quick": args.quick, "cache": str(cache),
+                           "cases": [r["inputs"] for r in results],
+                           "case_wall_time_s": [r["wall_time_s"] for r in results],
+                           "wall_time_s": time.perf_counter() - start})  # fmt: skip
+    if not args.quiet:
+        print(f"{'case':14s} {'dk/dp':>6s} {'p_max kPa':>9s} {'k/k0':>7s} {'R/R0':>7s}")
+        for i, label in enumerate(summary["case"]):
+            k, radius = summary["k_over_k0_at_p_max"][i], summary["R_over_R0_at_p_max"][i]
+            print(f"{label:14s} {summary['sign_dk_dp'][i]:>6s} {summary['p_max_kPa'][i]:9.3f} "
+                  f"{k:7.3f} {radius:7.3f}")  # fmt: skip
+        print(f"wrote {out}/ (results.csv, summary.csv, k_over_k0.png, radius.png) in "
+              f"{time.perf_counter() - start:.1f} s")  # fmt: skip
+    return 0
+
+
+def _tables(results):
+    rows = {k: [] for k in ("case", "pressure_kPa", "k_N_per_mm", "k_over_k0", "radius_mm",
+                            "R_over_R0", "height_mm", "top1_strain_by_volume")}  # fmt: skip
+    summary = {k: [] for k in ("case", "sign_dk_dp", "p_max_kPa", "k0_N_per_mm",
+                               "k_over_k0_at_p_max", "R_over_R0_at_p_max", "limit",
+                               "wall_time_s")}  # fmt: skip
+    for r in results:
+        t = r["table"]
+        radius = np.asarray(t["radius_mm"])
+        r["table"]["radius_ratio"] = list(radius / radius[0])
+        for i, p in enumerate(t["pressure_kPa"]):
+            rows["case"].append(r["label"])
+            rows["pressure_kPa"].append(p)
+            rows["k_N_per_mm"].append(t["k_N_per_mm"][i])
+            rows["k_over_k0"].append(t["k_over_k0"][i])
+            rows["radius_mm"].append(t["radius_mm"][i])
+            rows["R_over_R0"].append(radius[i] / radius[0])
+            rows["height_mm"].append(t["height_mm"][i])
+            rows["top1_strain_by_volume"].append(t["top1_strain_by_volume"][i])
+        ratio = t["k_over_k0"]
+        summary["case"].append(r["label"])
+        summary["sign_dk_dp"].append("+" if len(ratio) > 1 and ratio[1] > 1 else "-")
+        summary["p_max_kPa"].append(t["pressure_kPa"][-1])
+        summary["k0_N_per_mm"].append(t["k_N_per_mm"][0])
+        summary["k_over_k0_at_p_max"].append(ratio[-1])
+        summary["R_over_R0_at_p_max"].append(radius[-1] / radius[0])
+        summary["limit"].append("limit point" if r.get("limit") else "")
+        summary["wall_time_s"].append(r["wall_time_s"])
+    return rows, summary

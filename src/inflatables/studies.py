@@ -1,0 +1,60 @@
+"""Named studies: the paper's sets of particles as lists of :class:`~inflatables.study.Case`.
+
+``type-ii-paper``: the type II particles of the authors' label key (label: r/t, Ra/t, R/t,
+H/t; from ``particle_label-key.txt`` of their data repository, as quoted in issue 5), each
+with the continuum model (the default reading: Ecoflex 00-50 Yeoh) and the spring network
+(a = 0). The unscaled particles have R = 20 mm and H = 10 mm, so t = 20 mm / (R/t); N, O
+and P are A scaled by 1.25, 1.5 and 2. Pressures 0 to 2.75 psi (the measurements reach
+0.7 to 2.75 psi) in 0.25 psi steps; a particle that balloons earlier keeps the pressures
+it holds. ``quick`` uses a 2 mm mesh and 0, 0.25, 0.5 psi.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .geometry import TypeII
+from .models.continuum import ContinuumModel
+from .models.network import SpringModel
+from .study import Case
+from .units import psi_to_kpa
+
+#: label: (r/t, Ra/t, R/t, H/t, scale)
+TYPE_II_LABELS = {
+    "A": (1.5, 6, 10, 5, 1.0),
+    "B": (1.5, 5, 10, 5, 1.0),
+    "C": (1.5, 4, 10, 5, 1.0),
+    "D": (1.5, 3, 10, 5, 1.0),
+    "E": (1.0, 6, 10, 5, 1.0),
+    "F": (0.5, 6, 10, 5, 1.0),
+    "G": (0.1, 6, 10, 5, 1.0),
+    "K": (3.0, 12, 20, 10, 1.0),
+    "L": (1.0, 4, 6.67, 3.335, 1.0),
+    "M": (0.75, 3, 5, 2.5, 1.0),
+    "N": (1.5, 6, 10, 5, 1.25),
+    "O": (1.5, 6, 10, 5, 1.5),
+    "P": (1.5, 6, 10, 5, 2.0),
+}
+
+
+def type_ii_particle(label: str) -> TypeII:
+    """The particle of a label (lengths in mm: R = 20 mm x scale, t = R / (R/t))."""
+    rt, rat, Rt, ht, scale = TYPE_II_LABELS[label]
+    return TypeII.from_ratios(
+        r_over_t=rt, Ra_over_t=rat, R_over_t=Rt, h_over_t=ht, thickness=20.0 * scale / Rt
+    )
+
+
+def type_ii_paper(quick: bool = False) -> list[Case]:
+    psi = np.array([0.0, 0.25, 0.5]) if quick else np.arange(0.0, 2.751, 0.25)
+    pressures = tuple(float(p) for p in psi_to_kpa(psi))
+    mesh = 2.0 if quick else 1.0
+    models = (("continuum", ContinuumModel()), ("springs", SpringModel(a=0.0)))
+    return [
+        Case(type_ii_particle(label), model, pressures, mesh_size=mesh * TYPE_II_LABELS[label][4],
+             label=f"{label} {name}")
+        for label in TYPE_II_LABELS for name, model in models
+    ]  # fmt: skip
+
+
+STUDIES = {"type-ii-paper": type_ii_paper}
