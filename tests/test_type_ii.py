@@ -105,3 +105,17 @@ def test_type_ii_options_are_checked(tmp_path, capsys):
         ["simulate", "--particle", "II", "--Ra-over-t", "9.5", "--out", str(tmp_path / "y")]
     )
     assert code == 2 and "pillar_radius Ra = 19 mm" in capsys.readouterr().err
+
+
+def test_small_fillets_on_coarse_quadratic_meshes_are_remeshed_valid():
+    """Particle F (1 mm cavity fillets) at 2 mm gave inverted curved tetrahedra and G
+    (0.2 mm fillets) at 1 mm a detached surface triangle; both are remeshed the careful way."""
+    from inflatables.elements import reference_gradients
+    from inflatables.studies import type_ii_particle
+
+    for label, h in (("F", 2.0), ("G", 1.0)):
+        spec = type_ii_particle(label)
+        mesh = mesh_particle(spec, h, 0, order=2, symmetry="eighth")
+        _, weights = reference_gradients(mesh.nodes, mesh.tets, 2)
+        assert np.all(weights > 0)
+        assert abs(8 * cavity_volume(mesh).value(mesh.nodes) / spec.cavity_volume() - 1) < 5e-3

@@ -106,6 +106,46 @@ SYMMETRIES = ("full", "eighth")
 def mesh_particle(
     spec, mesh_size: float = 1.0, seed: int = 0, order: int = 1, symmetry: str = "full"
 ) -> Mesh:
+    """Mesh a particle spec; see :func:`_mesh_particle`.
+
+    If the mesh comes out invalid (a curved 10-node tetrahedron inverted on a fillet much
+    smaller than the elements, or a surface triangle gmsh's optimiser detached), it is
+    made again the careful way: linear tetrahedra optimised first, then raised to second
+    order and the curved elements untangled (gmsh's high-order optimiser). Valid meshes
+    are never remeshed, so they stay as they were.
+    """
+    try:
+        return _checked(_mesh_particle(spec, mesh_size, seed, order, symmetry, False))
+    except _InvalidMesh:
+        pass
+    try:
+        return _checked(_mesh_particle(spec, mesh_size, seed, order, symmetry, True))
+    except _InvalidMesh as exc:
+        raise MeshingError(
+            f"gmsh made an invalid mesh of {spec!r} at mesh_size = {mesh_size} mm: {exc}; "
+            "use a smaller mesh_size"
+        ) from exc
+
+
+class _InvalidMesh(Exception):
+    pass
+
+
+def _checked(mesh_or_error):
+    if isinstance(mesh_or_error, Exception):
+        raise _InvalidMesh(str(mesh_or_error))
+    mesh = mesh_or_error
+    if mesh.order == 2:
+        from .elements import reference_gradients
+
+        try:
+            reference_gradients(mesh.nodes, mesh.tets, 2)
+        except ValueError as exc:
+            raise _InvalidMesh(str(exc)) from None
+    return mesh
+
+
+def _mesh_particle(spec, mesh_size, seed, order, symmetry, robust):
     """Mesh a particle spec (``TypeI`` or any spec with outer/cavity profiles).
 
     Parameters
@@ -187,10 +227,13 @@ def mesh_particle(
             gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 1)
             gmsh.option.setNumber("Mesh.Algorithm3D", 1)  # Delaunay
             gmsh.option.setNumber("Mesh.RandomSeed", seed + 1)
-            gmsh.option.setNumber("Mesh.ElementOrder", order)
+            gmsh.option.setNumber("Mesh.ElementOrder", 1 if robust else order)
             gmsh.option.setNumber("Mesh.SecondOrderLinear", 0)  # mid-edge nodes on the geometry
             gmsh.model.mesh.generate(3)
             gmsh.model.mesh.optimize("")
+            if robust and order == 2:
+                gmsh.model.mesh.setOrder(2)
+                gmsh.model.mesh.optimize("HighOrder")
             node_tags, coords, _ = gmsh.model.mesh.getNodes()
             tet_type, tri_type = (4, 2) if order == 1 else (11, 9)
             tet_types, _, tet_nodes = gmsh.model.mesh.getElements(3, volumes[0])
@@ -214,21 +257,18 @@ def mesh_particle(
             f"gmsh failed to mesh the particle ({spec!r}, mesh_size={mesh_size} mm): {exc}"
         ) from exc
 
-    return _assemble(
-        node_tags,
-        coords,
-        tet_nodes[0],
-        tri["cavity"],
-        tri["outer"],
-        {
-            "mesh_size_mm": float(mesh_size),
-            "seed": int(seed),
-            "gmsh": version,
-            "order": order,
-            "symmetry": symmetry,
-        },
-        symmetry_tri=tri["symmetry"],
-    )
+    info = {
+        "mesh_size_mm": float(mesh_size),
+        "seed": int(seed),
+        "gmsh": version,
+        "order": order,
+        "symmetry": symmetry,
+    }
+    try:
+        return _assemble(node_tags, coords, tet_nodes[0], tri["cavity"], tri["outer"], info,
+                         symmetry_tri=tri["symmetry"])  # fmt: skip
+    except ValueError as exc:  # e.g. a surface triangle that is no tetrahedron's face
+        return exc
 
 
 def _assemble(node_tags, coords, tet_nodes, cavity_tri, outer_tri, info, symmetry_tri=None) -> Mesh:

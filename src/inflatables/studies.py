@@ -1,12 +1,14 @@
-"""Named studies: the paper's sets of particles as lists of :class:`~inflatables.study.Case`.
+"""Named studies: the paper's sets of particles as lists of
+:class:`~inflatables.study.Case`.
 
-``type-ii-paper``: the type II particles of the authors' label key (label: r/t, Ra/t, R/t,
-H/t; from ``particle_label-key.txt`` of their data repository, as quoted in issue 5), each
-with the continuum model (the default reading: Ecoflex 00-50 Yeoh) and the spring network
-(a = 0). The unscaled particles have R = 20 mm and H = 10 mm, so t = 20 mm / (R/t); N, O
-and P are A scaled by 1.25, 1.5 and 2. Pressures 0 to 2.75 psi (the measurements reach
-0.7 to 2.75 psi) in 0.25 psi steps; a particle that balloons earlier keeps the pressures
-it holds. ``quick`` uses a 2 mm mesh and 0, 0.25, 0.5 psi.
+``type-ii-paper``: the type II particles of the authors' label key (label: r/t, Ra/t,
+R/t, H/t; from ``particle_label-key.txt`` of their data repository, as quoted in issue
+5), each with the continuum model (the default reading: Ecoflex 00-50 Yeoh) and the
+spring network (a = 0, u_l calibrated to the same small-strain modulus, 87 kPa). The
+unscaled particles have R = 20 mm and H = 10 mm, so t = 20 mm / (R/t); N, O and P are A
+scaled by 1.25, 1.5 and 2. Pressures 0 to 2.75 psi (the measurements reach 0.7 to 2.75
+psi) in 0.25 psi steps; a particle that balloons earlier keeps the pressures it holds.
+``quick`` uses a 2 mm mesh and 0, 0.25, 0.5 psi.
 """
 
 from __future__ import annotations
@@ -49,7 +51,11 @@ def type_ii_paper(quick: bool = False) -> list[Case]:
     psi = np.array([0.0, 0.25, 0.5]) if quick else np.arange(0.0, 2.751, 0.25)
     pressures = tuple(float(p) for p in psi_to_kpa(psi))
     mesh = 2.0 if quick else 1.0
-    models = (("continuum", ContinuumModel()), ("springs", SpringModel(a=0.0)))
+    continuum = ContinuumModel()
+    # The network is calibrated to the same small-strain modulus as the continuum's
+    # material (u_l from E, so the result does not depend on the mesh size).
+    springs = SpringModel(a=0.0, youngs_modulus=continuum.material.youngs_modulus)
+    models = (("continuum", continuum), ("springs", springs))
     return [
         Case(type_ii_particle(label), model, pressures, mesh_size=mesh * TYPE_II_LABELS[label][4],
              label=f"{label} {name}")
