@@ -104,3 +104,26 @@ def test_type_ii_paper_study_has_every_labelled_particle():
     assert type_ii_particle("A").radius == 20.0 and type_ii_particle("P").radius == 40.0
     assert type_ii_particle("K").thickness == 1.0 and type_ii_particle("M").thickness == 4.0
     assert np.isclose(type_ii_particle("L").thickness, 20 / 6.67)
+
+
+def test_a_case_without_result_is_reported_not_tabulated(tmp_path, monkeypatch, capsys):
+    """A case whose minimiser cannot converge (iteration limit 1) is listed in failed.csv
+    with its reason and exit code 3; the other case is tabulated."""
+    import csv
+
+    from inflatables import studies
+    from inflatables.cli import main
+    from inflatables.protocol import SolverOptions
+
+    good = small_cases()[0]
+    bad = Case(good.particle, good.model, good.pressures_kpa, good.mesh_size, good.seed,
+               solver=SolverOptions(max_iterations=1), label="starved")  # fmt: skip
+    monkeypatch.setitem(studies.STUDIES, "mixed", lambda quick=False: [good, bad])
+    out = tmp_path / "mixed"
+    assert main(["study", "mixed", "--out", str(out), "--quiet"]) == 3
+    assert "1 of 2 cases gave no result" in capsys.readouterr().err
+    with open(out / "failed.csv") as fh:
+        failed = list(csv.DictReader(fh))
+    assert [r["case"] for r in failed] == ["starved"] and "max_iter" in failed[0]["error"]
+    with open(out / "summary.csv") as fh:
+        assert [r["case"] for r in csv.DictReader(fh)] == [good.label]

@@ -18,6 +18,7 @@ import numpy as np
 from .geometry import TypeII
 from .models.continuum import ContinuumModel
 from .models.network import SpringModel
+from .protocol import SolverOptions
 from .study import Case
 from .units import psi_to_kpa
 
@@ -55,11 +56,16 @@ def type_ii_paper(quick: bool = False) -> list[Case]:
     # The network is calibrated to the same small-strain modulus as the continuum's
     # material (u_l from E, so the result does not depend on the mesh size).
     springs = SpringModel(a=0.0, youngs_modulus=continuum.material.youngs_modulus)
-    models = (("continuum", continuum), ("springs", springs))
+    # The network's force tolerance is 1e-10 u_l/<l0> (the paper's 1e-12 sits at the
+    # round-off floor of the larger particles: N, O, P stalled at 3e-14 N).
+    models = (
+        ("continuum", continuum, SolverOptions()),
+        ("springs", springs, SolverOptions(force_tol=1e-10)),
+    )
     return [
         Case(type_ii_particle(label), model, pressures, mesh_size=mesh * TYPE_II_LABELS[label][4],
-             label=f"{label} {name}")
-        for label in TYPE_II_LABELS for name, model in models
+             solver=solver, label=f"{label} {name}")
+        for label in TYPE_II_LABELS for name, model, solver in models
     ]  # fmt: skip
 
 

@@ -73,10 +73,26 @@ def _plain(value):
 
 
 def run_case(case: Case) -> dict:
-    """Simulate one case (one process, one core) and return its result as plain data."""
-    from .simulation import simulate
+    """Simulate one case (one process, one core) and return its result as plain data.
+
+    A case that cannot produce a result (a minimiser that does not converge, a mesh gmsh
+    cannot make) returns ``{"failed": message, ...}``: never numbers. Failures are as
+    deterministic as results, so they are cached too.
+    """
+    from .meshing import MeshingError
+    from .solvers import ConvergenceError
 
     start = time.perf_counter()
+    try:
+        return _run_case(case, start)
+    except (ConvergenceError, PressureLimitError, MeshingError) as exc:
+        return {"inputs": case.inputs(), "label": case.label, "failed": str(exc),
+                "wall_time_s": time.perf_counter() - start}  # fmt: skip
+
+
+def _run_case(case: Case, start: float) -> dict:
+    from .simulation import simulate
+
     pressures, limit = list(case.pressures_kpa), None
     while True:
         try:

@@ -4,7 +4,9 @@ Each case's result is cached under a key of all its inputs and the package versi
 (default cache: DIR.cache beside the output folder), so an interrupted study resumes and
 a finished one re-renders at once. Writes DIR/results.csv (one row per case and
 pressure), DIR/summary.csv (per case: the sign of dk/dp at the first pressure, k/k0 and
-R/R0 at the highest pressure held), DIR/k_over_k0.png and DIR/radius.png.
+R/R0 at the highest pressure held), DIR/failed.csv (cases that gave no result, with the
+reason: they are never tabulated), DIR/k_over_k0.png and DIR/radius.png. The exit code is
+3 if any case failed.
 """
 
 from __future__ import annotations
@@ -53,10 +55,14 @@ def run(args: argparse.Namespace) -> int:
         print(f"inflatables study: error: {exc}; finished cases are cached in {cache}",
               file=sys.stderr)  # fmt: skip
         return EXIT_FAILED
+    failed = [r for r in results if "failed" in r]
+    results = [r for r in results if "failed" not in r]
     rows, summary = _tables(results)
     with staged_folder(out) as tmp:
         write_table(tmp / "results.csv", rows)
         write_table(tmp / "summary.csv", summary)
+        write_table(tmp / "failed.csv", {"case": [r["label"] for r in failed],
+                                         "error": [r["failed"] for r in failed]})  # fmt: skip
         plot_study(results, tmp / "k_over_k0.png", "k_over_k0", "k / k0")
         plot_study(results, tmp / "radius.png", "radius_ratio", "R(p) / R")
         write_marker(tmp, {"tool": "inflatables", "version": __version__, "command": "study",
@@ -70,8 +76,14 @@ def run(args: argparse.Namespace) -> int:
             k, radius = summary["k_over_k0_at_p_max"][i], summary["R_over_R0_at_p_max"][i]
             print(f"{label:14s} {summary['sign_dk_dp'][i]:>6s} {summary['p_max_kPa'][i]:9.3f} "
                   f"{k:7.3f} {radius:7.3f}")  # fmt: skip
-        print(f"wrote {out}/ (results.csv, summary.csv, k_over_k0.png, radius.png) in "
-              f"{time.perf_counter() - start:.1f} s")  # fmt: skip
+        print(f"wrote {out}/ (results.csv, summary.csv, failed.csv, k_over_k0.png, radius.png) "
+              f"in {time.perf_counter() - start:.1f} s")  # fmt: skip
+    if failed:
+        print(f"inflatables study: {len(failed)} of {len(failed) + len(results)} cases gave no "
+              "result (listed in failed.csv):", file=sys.stderr)  # fmt: skip
+        for r in failed:
+            print(f"  {r['label']}: {r['failed'][:300]}", file=sys.stderr)
+        return EXIT_FAILED
     return 0
 
 
