@@ -81,7 +81,7 @@ def plot_study(results, path: Path, column: str, label: str) -> None:
     styles = {}
     for r in results:
         name, _, model = r["label"].partition(" ")
-        color = styles.setdefault(name, f"C{len(styles) % 10}")
+        color = styles.setdefault(name, plt.cm.tab20(len(styles) % 20))
         t = r["table"]
         ax.plot(t["pressure_kPa"], t[column], marker="o", ms=3, color=color,
                 ls="-" if model != "springs" else "--",
