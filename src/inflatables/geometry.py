@@ -125,8 +125,70 @@ def _positive(name: str, value: float) -> None:
 CAVITY_CORNERS = ("offset", "same-radius")
 
 
+class _Cylinder:
+    """What type I and type II share: a cylinder of height H, radius R, wall thickness t
+    and outer fillet r, with caps of thickness ``cap`` and a revolved cavity."""
+
+    def _check_cylinder(self) -> None:
+        """The checks common to both types (the caps' own check stays with each type)."""
+        H, R, t, r = self.height, self.radius, self.thickness, self.fillet_radius
+        _positive("height H", H)
+        _positive("radius R", R)
+        _positive("thickness t", t)
+        if not (math.isfinite(r) and r >= 0):
+            raise GeometryError(f"fillet_radius r = {r!r} mm: must be >= 0 mm")
+        if t >= R:
+            raise GeometryError(
+                f"thickness t = {t:g} mm: must be < radius R = {R:g} mm (allowed 0 < t < R)"
+            )
+        if self.cavity_corner not in CAVITY_CORNERS:
+            raise GeometryError(
+                f"cavity_corner = {self.cavity_corner!r}: allowed values are "
+                f"{', '.join(CAVITY_CORNERS)}"
+            )
+        if self.cap_thickness is not None:
+            _positive("cap_thickness", self.cap_thickness)
+
+    def _check_fillet(self) -> None:
+        H, R, r = self.height, self.radius, self.fillet_radius
+        if r > H / 2 or r > R:
+            raise GeometryError(
+                f"fillet_radius r = {r:g} mm: must lie in [0, min(H/2, R)] = "
+                f"[0, {min(H / 2, R):g}] mm"
+            )
+
+    @property
+    def cap(self) -> float:
+        """The end caps' thickness actually used (mm)."""
+        return self.thickness if self.cap_thickness is None else float(self.cap_thickness)
+
+    @property
+    def r_over_t(self) -> float:
+        return self.fillet_radius / self.thickness
+
+    @property
+    def h_over_t(self) -> float:
+        return self.height / self.thickness
+
+    @property
+    def R_over_t(self) -> float:  # noqa: N802 - the paper's symbol
+        return self.radius / self.thickness
+
+    def outer_profile(self) -> RevolvedProfile:
+        """The solid's outline (before removing the cavity)."""
+        return RevolvedProfile(0.0, self.radius, self.height / 2, self.fillet_radius)
+
+    def cavity_volume(self) -> float:
+        """Analytic cavity volume (mm^3) of the undeformed particle (Pappus)."""
+        return self.cavity_profile().volume()
+
+    def solid_volume(self) -> float:
+        """Analytic volume of silicone (mm^3)."""
+        return self.outer_profile().volume() - self.cavity_volume()
+
+
 @dataclass(frozen=True)
-class TypeI:
+class TypeI(_Cylinder):
     """A type I particle: a hollow cylinder with filleted outer corners (lengths in mm).
 
     Parameters
@@ -159,23 +221,8 @@ class TypeI:
     kind = "I"
 
     def __post_init__(self) -> None:
+        self._check_cylinder()
         H, R, t, r = self.height, self.radius, self.thickness, self.fillet_radius
-        _positive("height H", H)
-        _positive("radius R", R)
-        _positive("thickness t", t)
-        if not (math.isfinite(r) and r >= 0):
-            raise GeometryError(f"fillet_radius r = {r!r} mm: must be >= 0 mm")
-        if t >= R:
-            raise GeometryError(
-                f"thickness t = {t:g} mm: must be < radius R = {R:g} mm (allowed 0 < t < R)"
-            )
-        if self.cavity_corner not in CAVITY_CORNERS:
-            raise GeometryError(
-                f"cavity_corner = {self.cavity_corner!r}: allowed values are "
-                f"{', '.join(CAVITY_CORNERS)}"
-            )
-        if self.cap_thickness is not None:
-            _positive("cap_thickness", self.cap_thickness)
         tc = self.cap
         name, symbol = (
             ("thickness t", "t") if self.cap_thickness is None else ("cap_thickness",) * 2
@@ -185,11 +232,7 @@ class TypeI:
                 f"{name} = {tc:g} mm: the two end caps need 2 x {tc:g} < H = {H:g} mm "
                 f"(allowed 0 < {symbol} < {H / 2:g} mm)"
             )
-        if r > H / 2 or r > R:
-            raise GeometryError(
-                f"fillet_radius r = {r:g} mm: must lie in [0, min(H/2, R)] = "
-                f"[0, {min(H / 2, R):g}] mm"
-            )
+        self._check_fillet()
         rc = self.cavity_radius_corner
         limit = min(R - t, H / 2 - tc)
         if not (math.isfinite(rc) and 0 <= rc <= limit):
@@ -251,27 +294,6 @@ class TypeI:
             return min(self.fillet_radius, self.radius - self.thickness, self.height / 2 - self.cap)
         return max(self.fillet_radius - self.thickness, 0.0)
 
-    @property
-    def cap(self) -> float:
-        """The end caps' thickness actually used (mm)."""
-        return self.thickness if self.cap_thickness is None else float(self.cap_thickness)
-
-    @property
-    def r_over_t(self) -> float:
-        return self.fillet_radius / self.thickness
-
-    @property
-    def h_over_t(self) -> float:
-        return self.height / self.thickness
-
-    @property
-    def R_over_t(self) -> float:  # noqa: N802 - the paper's symbol
-        return self.radius / self.thickness
-
-    def outer_profile(self) -> RevolvedProfile:
-        """The solid's outline (before removing the cavity)."""
-        return RevolvedProfile(0.0, self.radius, self.height / 2, self.fillet_radius)
-
     def cavity_profile(self) -> RevolvedProfile:
         """The cavity: radius R - t, half-height H/2 - t_cap."""
         return RevolvedProfile(
@@ -280,14 +302,6 @@ class TypeI:
             self.height / 2 - self.cap,
             self.cavity_radius_corner,
         )
-
-    def cavity_volume(self) -> float:
-        """Analytic cavity volume (mm^3) of the undeformed particle."""
-        return self.cavity_profile().volume()
-
-    def solid_volume(self) -> float:
-        """Analytic volume of silicone (mm^3)."""
-        return self.outer_profile().volume() - self.cavity_volume()
 
     def describe(self) -> dict[str, float | str]:
         """Plain dictionary of the spec for JSON records (lengths in mm)."""
@@ -307,7 +321,7 @@ class TypeI:
 
 
 @dataclass(frozen=True)
-class TypeII:
+class TypeII(_Cylinder):
     """A type II particle: a disc with an annular cavity around a central pillar (mm).
 
     The solid is a cylinder of radius R and height H with outer corners filleted by r.
@@ -335,28 +349,10 @@ class TypeII:
     kind = "II"
 
     def __post_init__(self) -> None:
-        H, R, t, r, ra = (
-            self.height,
-            self.radius,
-            self.thickness,
-            self.fillet_radius,
-            self.pillar_radius,
-        )
-        _positive("height H", H)
-        _positive("radius R", R)
-        _positive("thickness t", t)
+        self._check_cylinder()
+        H, R, t, r = self.height, self.radius, self.thickness, self.fillet_radius
+        ra = self.pillar_radius
         _positive("pillar_radius Ra", ra)
-        if self.cap_thickness is not None:
-            _positive("cap_thickness", self.cap_thickness)
-        if self.cavity_corner not in CAVITY_CORNERS:
-            raise GeometryError(
-                f"cavity_corner = {self.cavity_corner!r}: allowed values are "
-                f"{', '.join(CAVITY_CORNERS)}"
-            )
-        if not (math.isfinite(r) and r >= 0):
-            raise GeometryError(f"fillet_radius r = {r!r} mm: must be >= 0 mm")
-        if t >= R:
-            raise GeometryError(f"thickness t = {t:g} mm: must be < radius R = {R:g} mm")
         if ra >= R - t:
             raise GeometryError(
                 f"pillar_radius Ra = {ra:g} mm: the cavity Ra < rho < R - t needs Ra < R - t "
@@ -368,11 +364,7 @@ class TypeII:
                 f"cap thickness = {tc:g} mm: the two walls need 2 x {tc:g} < H = {H:g} mm "
                 f"(allowed 0 < t < {H / 2:g} mm)"
             )
-        if r > H / 2 or r > R:
-            raise GeometryError(
-                f"fillet_radius r = {r:g} mm: must lie in [0, min(H/2, R)] = "
-                f"[0, {min(H / 2, R):g}] mm"
-            )
+        self._check_fillet()
         width, half = R - t - ra, H / 2 - tc
         co, ci = self.cavity_radius_corner, self.pillar_radius_corner
         for name, c in (("cavity_fillet_radius", co), ("pillar_fillet_radius", ci)):
@@ -425,10 +417,6 @@ class TypeII:
             pillar_fillet_radius=s(self.pillar_fillet_radius), cap_thickness=s(self.cap_thickness),
         )  # fmt: skip
 
-    @property
-    def cap(self) -> float:
-        return self.thickness if self.cap_thickness is None else float(self.cap_thickness)
-
     def _corner_limit(self) -> float:
         return min(
             self.height / 2 - self.cap, (self.radius - self.thickness - self.pillar_radius) / 2
@@ -451,23 +439,8 @@ class TypeII:
         return min(self.fillet_radius, self._corner_limit())
 
     @property
-    def r_over_t(self) -> float:
-        return self.fillet_radius / self.thickness
-
-    @property
-    def h_over_t(self) -> float:
-        return self.height / self.thickness
-
-    @property
-    def R_over_t(self) -> float:  # noqa: N802 - the paper's symbol
-        return self.radius / self.thickness
-
-    @property
     def Ra_over_t(self) -> float:  # noqa: N802 - the paper's symbol
         return self.pillar_radius / self.thickness
-
-    def outer_profile(self) -> RevolvedProfile:
-        return RevolvedProfile(0.0, self.radius, self.height / 2, self.fillet_radius)
 
     def cavity_profile(self) -> RevolvedProfile:
         """The annular cavity: Ra < rho < R - t, |z| < H/2 - t_cap."""
@@ -475,13 +448,6 @@ class TypeII:
             self.pillar_radius, self.radius - self.thickness, self.height / 2 - self.cap,
             self.cavity_radius_corner, self.pillar_radius_corner,
         )  # fmt: skip
-
-    def cavity_volume(self) -> float:
-        """Analytic cavity volume (mm^3) of the undeformed particle (Pappus)."""
-        return self.cavity_profile().volume()
-
-    def solid_volume(self) -> float:
-        return self.outer_profile().volume() - self.cavity_volume()
 
     def describe(self) -> dict[str, float | str]:
         return {

@@ -239,24 +239,26 @@ def _close(sweep, load, plates, left0, right0, x, history, delta, step, what, se
     if predict:
         x = _extrapolate(history, float(delta))
     iterations, seconds, counters = 0, 0.0, {}
+
+    def solve(energy, x0, reuse: bool, tol: float | None = None):
+        nonlocal iterations, seconds
+        res = _equilibrium(energy, x0, sweep, linear, what, secants, reuse, tol=tol)
+        iterations += res.iterations
+        seconds += res.wall_time
+        _count(counters, res.stats)
+        return res
+
     previous, stalled = np.inf, False
     lagged = getattr(plates, "lagged", False)
     for lag in range(LAG_ITERATIONS):
         energy = Total((sweep.built.elastic, load, plates))
-        loose = sweep.tol * LAG_LOOSE if lagged else None
-        res = _equilibrium(energy, x, sweep, linear, what, secants, step > 0 or lag > 0, tol=loose)
+        res = solve(energy, x, step > 0 or lag > 0, sweep.tol * LAG_LOOSE if lagged else None)
         x = res.x
-        iterations += res.iterations
-        seconds += res.wall_time
-        _count(counters, res.stats)
         change = plates.lag_change(x) if lagged else 0.0
         if change <= LAG_TOLERANCE:
-            if lagged:
-                res = _equilibrium(energy, x, sweep, linear, what, secants, True)
+            if lagged:  # finish the settled pass to the full tolerance
+                res = solve(energy, x, True)
                 x = res.x
-                iterations += res.iterations
-                seconds += res.wall_time
-                _count(counters, res.stats)
             break
         stalled = stalled or (lag >= LAG_PLAIN and change > 0.5 * previous)
         plates = plates.relagged(x, LAG_RELAXATION if stalled else 1.0)
@@ -288,26 +290,21 @@ def _compress(sweep: _Sweep, pressure: float, x_inflated: np.ndarray, linear=Non
         # A closure increment that does not converge is halved (MAX_CUTS times at most);
         # the intermediate closures are solved and committed in turn, so friction sees a
         # finer loading path, and only the protocol's closures are recorded.
-        targets, cuts, start_delta = [float(delta)], 0, history[-1][0]
-        while targets:
-            target = targets[-1]
-            try:
-                out = _close(sweep, load, plates, left0, right0, x, history, target, step, what,
-                             secants, linear, predict)  # fmt: skip
-            except ConvergenceError:
-                if cuts >= MAX_CUTS:
-                    raise
-                cuts += 1
-                targets.append(0.5 * (start_delta + target))
-                continue
-            targets.pop()
-            x, plates, res = out["x"], out["plates"], out["result"]
+
+        def close(target: float, step: int = step, what: str = what):
+            nonlocal x, plates, seconds
+            out = _close(sweep, load, plates, left0, right0, x, history, target, step, what,
+                         secants, linear, predict)  # fmt: skip
+            x, plates = out["x"], out["plates"]
             iters.append(out["iterations"])
             seconds += out["seconds"]
             for key, value in out["counters"].items():
                 counters[key] = counters.get(key, 0) + value
             history.append((target, x))
-            start_delta = target
+            return out["result"]
+
+        results, cuts = _cut_increments(close, history[-1][0], float(delta))
+        res = results[-1]
         counters["cuts"] = counters.get("cuts", 0) + cuts
         f_right, f_left = plates.plate_forces(x)
         forces.append(factor * f_right)
@@ -339,24 +336,19 @@ def _inflate(sweep: _Sweep, linear, built, history: list, p: float, reuse: bool)
     intermediate equilibrium starting from the previous one. Only the final state is
     returned; ``result.stats["cuts"]`` counts the halvings.
     """
-    p0, x0 = history[-1]
-    targets, cuts = [p], 0
-    x, res = x0, None
-    while targets:
-        target = targets[-1]
+    x = history[-1][1]
+
+    def inflate(target: float):
+        nonlocal x
         what = f"inflation to {mpa_to_kpa(target):.4g} kPa"
         energy = Total((built.elastic, PressureLoad(sweep.volume, target)))
-        start = _extrapolate(history, target) if res is None and target == p else x
-        try:
-            res = _equilibrium(energy, start, sweep, linear, what, reuse_base=reuse)
-        except ConvergenceError:
-            if cuts >= MAX_CUTS:
-                raise
-            cuts += 1
-            targets.append(0.5 * (p0 + target))
-            continue
-        targets.pop()
-        x, p0 = res.x, target
+        start = _extrapolate(history, target) if target == p and x is history[-1][1] else x
+        res = _equilibrium(energy, start, sweep, linear, what, reuse_base=reuse)
+        x = res.x
+        return res
+
+    results, cuts = _cut_increments(inflate, history[-1][0], p)
+    res = results[-1]
     res.stats["cuts"] = cuts
     return res
 
@@ -383,6 +375,30 @@ def _limit_diagnosis(pv: list[tuple[float, float]]) -> str:
 
 #: dp/dV below this fraction of its largest value marks an inflation limit point.
 LIMIT_SLOPE = 0.35
+
+
+def _cut_increments(solve, start: float, end: float) -> tuple[list, int]:
+    """Reach the load parameter ``end`` from ``start`` (a pressure, a closure).
+
+    ``solve(value)`` finds the equilibrium at ``value`` from the last one reached and
+    raises :class:`ConvergenceError` if it cannot; the increment is then halved
+    (``MAX_CUTS`` times at most) and the intermediate values are solved in turn. Returns
+    the results of the successful calls (the last is at ``end``) and the number of cuts.
+    """
+    targets, cuts, reached, results = [end], 0, start, []
+    while targets:
+        target = targets[-1]
+        try:
+            results.append(solve(target))
+        except ConvergenceError:
+            if cuts >= MAX_CUTS:
+                raise
+            cuts += 1
+            targets.append(0.5 * (reached + target))
+            continue
+        targets.pop()
+        reached = target
+    return results, cuts
 
 
 def _compress_task(index_pressure_state):
