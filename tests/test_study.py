@@ -127,3 +127,31 @@ def test_a_case_without_result_is_reported_not_tabulated(tmp_path, monkeypatch, 
     assert [r["case"] for r in failed] == ["starved"] and "max_iter" in failed[0]["error"]
     with open(out / "summary.csv") as fh:
         assert [r["case"] for r in csv.DictReader(fh)] == [good.label]
+
+
+def test_type_ii_report_with_measured_curves(tmp_path, monkeypatch):
+    """`inflatables study type-ii-paper --experiments PATH` (one coarse case, registered
+    for the test): report.html with Figs. 7 and 8 and the measured curve of the label
+    drawn; a label key that disagrees with the study's ratios is named."""
+    from inflatables import studies
+    from inflatables.cli import main
+    from inflatables.studies import type_ii_particle
+
+    case = Case(type_ii_particle("A"), SpringModel(a=0.0), (0.0, 1.0), mesh_size=3.0,
+                label="A springs")  # fmt: skip
+    monkeypatch.setitem(studies.STUDIES, "type-ii-paper", lambda quick=False: [case])
+    folder = tmp_path / "data" / "Experimental data" / "Type II particles"
+    folder.mkdir(parents=True)
+    (folder / "particle_label-key.txt").write_text("#label r/t Ra/t R/t H/t\nA 1.5 6 10 5\n")
+    (folder / "mean_A.txt").write_text("#p R/R0 err k/k0 err\n0 1 0 1 0.01\n0.1 1.01 0.002 "
+                                       "1.02 0.01\n0.2 1.03 0.003 1.05 0.02\n")  # fmt: skip
+    out = tmp_path / "ii"
+    args = ["study", "type-ii-paper", "--experiments", str(tmp_path / "data"), "--quiet"]
+    assert main([*args, "--out", str(out)]) == 0
+    page = (out / "report.html").read_text()
+    assert page.count("data:image/png;base64,") == 2 and "A springs" in page
+    for name in ("fig7_k_over_k0", "fig8_radius"):
+        assert (out / f"{name}.png").stat().st_size > 10_000 and (out / f"{name}.svg").exists()
+    (folder / "particle_label-key.txt").write_text("A 1.0 6 10 5\n")
+    assert main([*args, "--out", str(tmp_path / "bad")]) == 2
+    assert not (tmp_path / "bad").exists()

@@ -12,10 +12,16 @@ import sys
 
 from . import __version__
 from .commands import analyze as analyze_command
+from .commands import reproduce as reproduce_command
 from .commands import simulate as simulate_command
 from .commands import study as study_command
 
-COMMANDS = {"simulate": simulate_command, "analyze": analyze_command, "study": study_command}
+COMMANDS = {
+    "simulate": simulate_command,
+    "analyze": analyze_command,
+    "study": study_command,
+    "reproduce": reproduce_command,
+}
 EXIT_BAD_INPUT, EXIT_FAILED = 2, 3
 
 

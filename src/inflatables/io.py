@@ -201,30 +201,18 @@ def write_results(result, out, write_vtu: bool = True) -> Path:
 
 def write_strain_sections(result, folder: Path) -> None:
     """``strain_section.png`` (inflated) and ``strain_section_compressed.png`` at the
-    highest pressure: lambda_1 - 1 on the plane y = 0 of the first trial (continuum only).
-
-    The plane y = 0 holds the cylinder axis z and the compression direction x: it is
-    perpendicular to the plates and to the in-plane long axis y of the particle, and
-    shows both corners on each side, where the paper's Fig. 4C localises the strain.
-    """
-    if not hasattr(result.model, "material"):
-        return  # springs carry strains on springs, not elements
-    from .analysis import plane_section
+    highest pressure: lambda_1 - 1 on the plane y = 0 of the first trial (continuum only;
+    see :meth:`~inflatables.simulation.SimulationResult.strain_sections`)."""
     from .plots import plot_section
 
-    mesh, curve = result.meshes[0], result.curves[0]
-    built = result.model.build(mesh, result.particle)
-    record = curve.records[-1]
-    eighth = mesh.symmetry == "eighth"
-    for name, x, what in (
-        ("strain_section.png", record.inflated, "inflated"),
-        ("strain_section_compressed.png", record.compressed, "inflated and compressed"),
-    ):
-        strain = built.strains(x)[0]
-        polygons, source = plane_section(mesh.nodes, x, mesh.tets, axis=1)
+    for section in result.strain_sections():
+        state = section["state"]
+        name = "strain_section.png" if state == "inflated" else "strain_section_compressed.png"
+        what = "inflated" if state == "inflated" else "inflated and compressed"
         plot_section(
-            polygons, strain[source], folder / name, axes=(0, 2), mirror=(eighth, eighth),
-            title=f"{_title(result)}\n{what} at p = {mpa_to_kpa(record.pressure):.3g} kPa; "
+            section["polygons"], section["values"], folder / name, axes=(0, 2),
+            mirror=(section["mirror"],) * 2,
+            title=f"{_title(result)}\n{what} at p = {section['pressure_kPa']:.3g} kPa; "
             "section y = 0 (plates normal to x)",
         )  # fmt: skip
 

@@ -79,13 +79,14 @@ def plot_study(results, path: Path, column: str, label: str) -> None:
     """One curve per case of a study: ``column`` of each case's table vs p (kPa)."""
     fig, ax = plt.subplots(figsize=(7.5, 4.5), constrained_layout=True)
     styles = {}
+    only_springs = all(r["label"].endswith(" springs") for r in results)
     for r in results:
         name, _, model = r["label"].partition(" ")
         color = styles.setdefault(name, plt.cm.tab20(len(styles) % 20))
         t = r["table"]
         ax.plot(t["pressure_kPa"], t[column], marker="o", ms=3, color=color,
                 ls="-" if model != "springs" else "--",
-                label=name if model != "springs" else None)  # fmt: skip
+                label=name if model != "springs" or only_springs else None)  # fmt: skip
     ax.axhline(1.0, color="0.6", lw=0.8, ls=":")
     ax.set_xlabel("inflation pressure p (kPa)")
     ax.set_ylabel(label)

@@ -87,6 +87,34 @@ class SimulationResult:
         out["trials"] = np.full(len(self.pressures_kpa), len(self.curves))
         return out
 
+    def strain_sections(self) -> list[dict]:
+        """lambda_1 - 1 on the plane y = 0 at the highest pressure, first trial.
+
+        One dict per state, ``inflated`` and ``compressed`` (at the largest closure):
+        ``polygons`` (each (k, 3), current coordinates in mm, of the modelled part),
+        ``values`` (the element mean of the maximum principal nominal strain of the
+        element each polygon cuts), ``pressure_kPa``, ``mirror`` (True when the model
+        is an eighth, to be reflected in x and z for the whole section). The plane
+        y = 0 holds the axis z and the compression direction x: perpendicular to the
+        plates and to the particle's in-plane long axis y (the paper's Fig. 4C). Empty
+        for the spring network (its strains live on springs, not elements).
+        """
+        if not hasattr(self.model, "material"):
+            return []
+        from .analysis import plane_section
+
+        mesh, record = self.meshes[0], self.curves[0].records[-1]
+        built = self.model.build(mesh, self.particle)
+        out = []
+        for state, x in (("inflated", record.inflated), ("compressed", record.compressed)):
+            polygons, source = plane_section(mesh.nodes, x, mesh.tets, axis=1)
+            out.append({
+                "state": state, "polygons": polygons, "values": built.strains(x)[0][source],
+                "pressure_kPa": float(mpa_to_kpa(record.pressure)),
+                "mirror": mesh.symmetry == "eighth",
+            })  # fmt: skip
+        return out
+
     def inputs(self) -> dict:
         """Every input and the provenance, as plain JSON-ready values."""
         return {

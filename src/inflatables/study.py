@@ -12,7 +12,9 @@ The executor is anything with the :class:`concurrent.futures.Executor` interface
 default a local process pool with ``jobs`` workers (``jobs = 1`` runs here), and e.g.
 ``distributed.Client(...).get_executor()`` runs the same study on a Dask cluster. A case
 and its result are plain picklable data. A case whose particle cannot hold all its
-pressures (a limit point) keeps the pressures it holds and says so in ``limit``.
+pressures (a limit point) keeps the pressures it holds and says so in ``limit``. A
+continuum case also keeps its strain cross-sections at the highest pressure
+(``sections``, see :meth:`~inflatables.simulation.SimulationResult.strain_sections`).
 """
 
 from __future__ import annotations
@@ -120,6 +122,14 @@ def _run_case(case: Case, start: float) -> dict:
         "mesh": curve.mesh_counts,
         "model": curve.model_summary,
         "limit": limit,  # None, or why the requested pressures were cut short
+        "sections": [
+            {
+                **sec,
+                "polygons": [np.round(q, 4).tolist() for q in sec["polygons"]],
+                "values": np.round(sec["values"], 6).tolist(),
+            }
+            for sec in result.strain_sections()
+        ],  # lambda_1 - 1 on y = 0 at the highest pressure (continuum), for figures
         "wall_time_s": time.perf_counter() - start,
         "host_pid": os.getpid(),
     }
