@@ -8,7 +8,9 @@ spring network (a = 0, u_l calibrated to the same small-strain modulus, 87 kPa).
 unscaled particles have R = 20 mm and H = 10 mm, so t = 20 mm / (R/t); N, O and P are A
 scaled by 1.25, 1.5 and 2. Pressures 0 to 2.75 psi (the measurements reach 0.7 to 2.75
 psi) in 0.25 psi steps; a particle that balloons earlier keeps the pressures it holds.
-``quick`` uses a 2 mm mesh and 0, 0.25, 0.5 psi.
+The mesh size is ``FULL_MESH_MM`` = 2 mm times the scale (one 10-node element through the
+2 mm walls of A-G; issue 5's benchmark compares A at 1.5 mm), so every label costs about
+one type I curve at 1 mm. ``quick`` uses the same mesh and 0, 0.25, 0.5 psi.
 """
 
 from __future__ import annotations
@@ -22,6 +24,8 @@ from .protocol import SolverOptions
 from .study import Case
 from .units import psi_to_kpa
 
+#: Mesh size (mm) of the unscaled particles in ``type-ii-paper``.
+FULL_MESH_MM = 2.0
 #: label: (r/t, Ra/t, R/t, H/t, scale)
 TYPE_II_LABELS = {
     "A": (1.5, 6, 10, 5, 1.0),
@@ -51,7 +55,7 @@ def type_ii_particle(label: str) -> TypeII:
 def type_ii_paper(quick: bool = False) -> list[Case]:
     psi = np.array([0.0, 0.25, 0.5]) if quick else np.arange(0.0, 2.751, 0.25)
     pressures = tuple(float(p) for p in psi_to_kpa(psi))
-    mesh = 2.0 if quick else 1.0
+    mesh = FULL_MESH_MM
     continuum = ContinuumModel()
     # The network is calibrated to the same small-strain modulus as the continuum's
     # material (u_l from E, so the result does not depend on the mesh size).
