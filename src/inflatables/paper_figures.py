@@ -260,7 +260,7 @@ def fig_spring_strain(curves: dict, path: Path) -> Path:
     ax.set_xlabel("softening parameter a")
     ax.set_ylabel("top 1% of $\\langle\\lambda_i\\rangle - 1$")
     ax.set_title(f"at p = {SECTION_KPA:.2f} kPa", fontsize=9)
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=7, loc="lower left")
     return _save(fig, path)
 
 
