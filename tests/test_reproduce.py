@@ -120,3 +120,21 @@ def test_bad_experiments_folder_is_named(tmp_path, capsys):
                  "--out", str(tmp_path / "out")])  # fmt: skip
     assert code == 2 and "nowhere" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+
+
+def test_agreement_of_a_curve_cut_short_is_nan_not_partial():
+    from pathlib import Path
+
+    from inflatables.experiments import Measured
+    from inflatables.reproduce import agreement_table
+
+    p = np.linspace(0, 6.894757, 11)
+    measured = {0.0: Measured(Path("m.txt"), p, 0.14 - 0.002 * p, np.full(11, 0.002))}
+    whole = {"pressure_kPa": p, "k_N_per_mm": 0.28 - 0.004 * p, "trials": 1}
+    short = {**whole, "pressure_kPa": p[:6], "k_N_per_mm": whole["k_N_per_mm"][:6]}
+    rows = agreement_table({("stiffness", "a", 0.0, 2.0): whole,
+                            ("stiffness", "b", 0.0, 2.0): short}, measured)  # fmt: skip
+    assert rows["model"] == ["a", "b"]
+    assert rows["rms_k_over_k0"][0] == pytest.approx(0.0, abs=1e-12)  # same k/k0 exactly
+    assert rows["rms_rel_k"][0] == pytest.approx(1.0) and rows["k0_ratio"][1] == pytest.approx(2.0)
+    assert np.isnan(rows["rms_k_over_k0"][1]) and np.isnan(rows["rms_rel_k"][1])

@@ -150,7 +150,8 @@ def curves(paper_cases: list[PaperCase], results: list[dict]) -> dict[tuple, dic
 def agreement_table(curves_by_key: dict[tuple, dict], measured: dict) -> dict[str, list]:
     """Per model variant and r/t: RMS difference of k/k0 and RMS relative error of k
     against the measured curves (:func:`~inflatables.experiments.agreement`), and k0
-    model / measured."""
+    model / measured. A curve that stops short of the measured pressures (a limit point)
+    gets NaN measures, not numbers over part of the range."""
     from .experiments import agreement
 
     rows = {
@@ -170,7 +171,11 @@ def agreement_table(curves_by_key: dict[tuple, dict], measured: dict) -> dict[st
         if group != "stiffness" or rt not in measured:
             continue
         m = measured[rt]
-        a = agreement(curve["pressure_kPa"], curve["k_N_per_mm"], m)
+        try:
+            a = agreement(curve["pressure_kPa"], curve["k_N_per_mm"], m)
+        except ValueError:  # the model curve stops short of the measured pressures
+            nan = float("nan")
+            a = {"rms_k_over_k0": nan, "rms_rel_k": nan, "k0_ratio": curve["k_N_per_mm"][0] / m.k0}
         for col, value in (
             ("model", variant),
             ("r_over_t", rt),
