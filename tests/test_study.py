@@ -155,3 +155,24 @@ def test_type_ii_report_with_measured_curves(tmp_path, monkeypatch):
     (folder / "particle_label-key.txt").write_text("A 1.0 6 10 5\n")
     assert main([*args, "--out", str(tmp_path / "bad")]) == 2
     assert not (tmp_path / "bad").exists()
+
+
+def test_retry_failed_recomputes_only_the_cached_failures(tmp_path):
+    from inflatables.protocol import SolverOptions
+    from inflatables.study import in_cache
+
+    good = small_cases()[0]
+    bad = Case(good.particle, good.model, good.pressures_kpa, good.mesh_size, good.seed,
+               solver=SolverOptions(max_iterations=1), label="starved")  # fmt: skip
+    cache = tmp_path / "cache"
+    first = run_study([good, bad], cache)
+    assert "failed" not in first[0] and "failed" in first[1]
+    paths = [cache / f"{c.key()}.json" for c in (good, bad)]
+    mtimes = [p.stat().st_mtime_ns for p in paths]
+    assert in_cache([good, bad], cache) == [True, True]
+    assert in_cache([good, bad], cache, retry_failed=True) == [True, False]
+    run_study([good, bad], cache)  # failures are cached: nothing recomputed
+    assert [p.stat().st_mtime_ns for p in paths] == mtimes
+    again = run_study([good, bad], cache, retry_failed=True)
+    assert paths[0].stat().st_mtime_ns == mtimes[0] and paths[1].stat().st_mtime_ns > mtimes[1]
+    assert again[0] == first[0] and "failed" in again[1]

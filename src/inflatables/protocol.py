@@ -210,6 +210,27 @@ def _equilibrium(
         linear=linear, max_iterations=sweep.solver.max_iterations, max_step=sweep.max_step,
         secants=secants, reuse_base=reuse_base, fixed=sweep.built.fixed,
     )  # fmt: skip
+    if (
+        not result.converged
+        and result.message.startswith("no descent step")
+        and (sweep.solver.method != "fire")
+    ):
+        # A (quasi-)Newton stall on a non-smooth energy (the rough plates' sphere lattice
+        # against a coarse network): finish this equilibrium with FIRE, the paper's own
+        # minimiser, which needs no descent direction, from where the stall left off.
+        # The next equilibrium starts with the fast method again.
+        stalled = result
+        result = minimize(
+            energy, stalled.x, "fire", tol, max_time=sweep.solver.max_time, fixed=sweep.built.fixed
+        )
+        result.stats["fallbacks"] = 1
+        result.stats["fallback_fire_steps"] = result.iterations
+        if not result.converged:
+            raise ConvergenceError(
+                f"{what}: {stalled.method}: {stalled.message} (max force "
+                f"{stalled.max_force:.3e} N); then FIRE: {result.message} (max force "
+                f"{result.max_force:.3e} N, tolerance {tol:.3e} N)", result,
+            )  # fmt: skip
     if not result.converged:
         raise ConvergenceError(
             f"{what}: {result.message} (max force {result.max_force:.3e} N, tolerance "
@@ -323,7 +344,8 @@ def _compress(sweep: _Sweep, pressure: float, x_inflated: np.ndarray, linear=Non
 
 def _count(counters: dict, stats: dict) -> None:
     """Add a minimiser's numeric counters (factorisations, timings) to ``counters``."""
-    for key in ("factorizations", "evaluations", "t_factor", "t_solve", "t_hessian"):
+    for key in ("factorizations", "evaluations", "t_factor", "t_solve", "t_hessian", "fallbacks",
+                "fallback_fire_steps"):  # fmt: skip
         if key in stats:
             counters[key] = counters.get(key, 0) + stats[key]
 

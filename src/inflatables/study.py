@@ -145,18 +145,36 @@ def _store(path: Path, result: dict) -> dict:
     return json.loads(text)
 
 
+def in_cache(cases: Sequence[Case], cache: Path, retry_failed: bool = False) -> list[bool]:
+    """Which cases :func:`run_study` will serve from ``cache`` rather than compute."""
+    out = []
+    for case in cases:
+        path = Path(cache) / f"{case.key()}.json"
+        hit = path.exists()
+        if hit and retry_failed:
+            try:
+                hit = "failed" not in json.loads(path.read_text())
+            except ValueError:
+                hit = False
+        out.append(hit)
+    return out
+
+
 def run_study(
     cases: Sequence[Case],
     cache: Path,
     jobs: int = 1,
     executor: Executor | None = None,
     progress: bool = False,
+    retry_failed: bool = False,
 ) -> list[dict]:
     """Results of ``cases`` in order, from ``cache`` where present, else computed.
 
     ``executor``: any concurrent.futures executor (None: a process pool of ``jobs``
     workers, or this process when ``jobs == 1``). Each result is stored in ``cache`` the
     moment it arrives, so an interrupted study loses at most the cases in flight.
+    ``retry_failed``: recompute the cases cached as failures (after a change of solver
+    or code that the key does not see), keep the cached results.
     """
     if not (isinstance(jobs, int) and jobs >= 1):
         raise ValueError(f"jobs = {jobs!r}: must be an integer >= 1")
@@ -169,6 +187,8 @@ def run_study(
             try:
                 results[i] = json.loads(path.read_text())
             except ValueError:  # a foreign or damaged file: recompute it
+                results[i] = None
+            if retry_failed and results[i] is not None and "failed" in results[i]:
                 results[i] = None
     todo = [i for i, r in enumerate(results) if r is None]
     bar = None

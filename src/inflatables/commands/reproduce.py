@@ -48,6 +48,11 @@ def add_args(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--jobs", type=int, default=1, help="cases run in parallel (default 1)")
     p.add_argument("--cache", default=None, help="cache folder (default: OUT.cache)")
+    p.add_argument(
+        "--retry-failed",
+        action="store_true",
+        help="recompute the cases cached as failures (the results stay cached)",
+    )
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--quiet", action="store_true", help="no progress bar or table")
 
@@ -56,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
     from ..cli import EXIT_BAD_INPUT, EXIT_FAILED
     from ..experiments import DataError, load_type_i
     from ..reproduce import type_i_paper
-    from ..study import run_study
+    from ..study import in_cache, run_study
 
     start = time.perf_counter()
     try:
@@ -72,9 +77,11 @@ def run(args: argparse.Namespace) -> int:
         return EXIT_BAD_INPUT
     cache = Path(args.cache) if args.cache else out.with_name(out.name + ".cache")
     cases = [pc.case for pc in paper_cases]
-    cached = [(cache / f"{c.key()}.json").exists() for c in cases]
+    cached = in_cache(cases, cache, args.retry_failed)
     try:
-        results = run_study(cases, cache, jobs=args.jobs, progress=not args.quiet)
+        results = run_study(
+            cases, cache, jobs=args.jobs, progress=not args.quiet, retry_failed=args.retry_failed
+        )
     except Exception as exc:  # an unexpected error: report it, keep the finished cases
         print(
             f"inflatables reproduce: error: {exc}; finished cases are cached in {cache}",

@@ -25,7 +25,7 @@ import numpy as np
 from .. import __version__
 from ..io import OutputError, check_output_folder, staged_folder, write_marker, write_table
 from ..studies import STUDIES
-from ..study import run_study
+from ..study import in_cache, run_study
 
 HELP = "run a named study of many cases (cached, parallel): " + ", ".join(STUDIES)
 
@@ -35,6 +35,11 @@ def add_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--quick", action="store_true", help="coarse mesh, three pressures")
     p.add_argument("--jobs", type=int, default=1, help="cases run in parallel (default 1)")
     p.add_argument("--cache", default=None, help="cache folder (default: OUT.cache)")
+    p.add_argument(
+        "--retry-failed",
+        action="store_true",
+        help="recompute the cases cached as failures (the results stay cached)",
+    )
     p.add_argument(
         "--experiments",
         metavar="PATH",
@@ -61,9 +66,11 @@ def run(args: argparse.Namespace) -> int:
         return EXIT_BAD_INPUT
     cases = STUDIES[args.name](quick=args.quick)
     cache = Path(args.cache) if args.cache else out.with_name(out.name + ".cache")
-    cached = [(cache / f"{c.key()}.json").exists() for c in cases]
+    cached = in_cache(cases, cache, args.retry_failed)
     try:
-        results = run_study(cases, cache, jobs=args.jobs, progress=not args.quiet)
+        results = run_study(
+            cases, cache, jobs=args.jobs, progress=not args.quiet, retry_failed=args.retry_failed
+        )
     except Exception as exc:  # a case that failed: report it, keep the cache of the others
         print(f"inflatables study: error: {exc}; finished cases are cached in {cache}",
               file=sys.stderr)  # fmt: skip
