@@ -357,7 +357,6 @@ def fig_type_ii(results: list[dict], measured: dict | None, column: str, path: P
         len(TYPE_II_PANELS),
         figsize=(5.0 * len(TYPE_II_PANELS), 4.3),
         constrained_layout=True,
-        sharey=True,
     )
     for ax, (title, group) in zip(axes, TYPE_II_PANELS, strict=True):
         for r in results:
