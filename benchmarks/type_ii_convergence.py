@@ -43,7 +43,7 @@ def main() -> None:
     start = time.perf_counter()
     results = run_study(cases, Path(args.cache), jobs=args.jobs, progress=True)
     print(f"{len(cases)} cases in {time.perf_counter() - start:.0f} s (cached ones excluded)")
-    psi = ", ".join(f"{p:g}" for p in args.pressures.split(","))
+    psi = ", ".join(args.pressures.split(","))
     print(f"\nk/k0 at p = {psi} psi; k0 in N/mm; d = difference to the finest mesh")
     by = {(c.label.split()[0], c.mesh_size): r for c, r in zip(cases, results, strict=True)}
     for lab in labels:
@@ -57,11 +57,11 @@ def main() -> None:
                 continue
             t, f = r["table"], finest["table"]
             n = min(len(t["k_over_k0"]), len(f["k_over_k0"]))
-            ratio = np.round(t["k_over_k0"], 4)
+            ratio = ", ".join(f"{v:.4f}" for v in t["k_over_k0"])
             d_k0 = t["k_N_per_mm"][0] / f["k_N_per_mm"][0] - 1
             d = np.max(np.abs(np.subtract(t["k_over_k0"][:n], f["k_over_k0"][:n])))
             print(f"{lab} h = {h * TYPE_II_LABELS[lab][4]:4.2f} mm  {r['mesh']['nodes']:6d} nodes  "
-                  f"k0 {t['k_N_per_mm'][0]:.4f} (d {100 * d_k0:+.1f}%)  k/k0 {list(ratio)}  "
+                  f"k0 {t['k_N_per_mm'][0]:.4f} (d {100 * d_k0:+.1f}%)  k/k0 [{ratio}]  "
                   f"max |d k/k0| {d:.4f}  {r['wall_time_s']:.0f} s")  # fmt: skip
 
 
