@@ -65,3 +65,20 @@ def sampled_dofs(rng, x, mask=None, count=60):
     nodes = np.arange(len(x)) if mask is None else np.flatnonzero(mask)
     picked = rng.choice(nodes, size=min(count, len(nodes)), replace=False)
     return (3 * picked[:, None] + np.arange(3)).ravel()
+
+
+def eighth_and_full_k0(spec, mesh_size: float) -> tuple[float, float]:
+    """k0 (N/mm) of the continuum model on an eighth mesh and on the same mesh mirrored
+    whole, over one 0.35 mm compression step, each to |F| < 1e-10 N."""
+    from inflatables.mesh import mirror_eighth
+    from inflatables.models.continuum import ContinuumModel
+    from inflatables.protocol import Protocol, SolverOptions, run_curve
+
+    eighth = mesh_particle(spec, mesh_size, order=2, symmetry="eighth")
+    strain = 0.35 / (2 * spec.radius)
+    protocol = Protocol((0.0,), max_strain=strain, fit_max_strain=strain)
+    return tuple(
+        run_curve(spec, ContinuumModel(symmetry=name), mesh, protocol,
+                  SolverOptions(force_tol=1e-10), jobs=1).k0
+        for name, mesh in (("eighth", eighth), ("full", mirror_eighth(eighth)))
+    )  # fmt: skip

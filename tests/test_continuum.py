@@ -5,7 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import finite_difference_gradient, finite_difference_hessian, sampled_dofs
+from conftest import (
+    eighth_and_full_k0,
+    finite_difference_gradient,
+    finite_difference_hessian,
+    sampled_dofs,
+)
 from inflatables.analytic import thick_sphere_pressure, uniaxial_nominal_stress
 from inflatables.energy import Total
 from inflatables.geometry import TypeI
@@ -130,15 +135,8 @@ def test_coulomb_friction_sticks_then_slips_with_history(p2_block):
 
 
 def test_eighth_and_mirrored_full_model_give_the_same_k():
-    spec = TypeI.from_ratios(r_over_t=2.0)
-    eighth = mesh_particle(spec, 2.0, order=2, symmetry="eighth")
-    full = mirror_eighth(eighth)
-    protocol = Protocol((0.0,), max_strain=0.0175, fit_max_strain=0.0175)  # one 0.35 mm step
-    k = {}
-    for name, mesh in (("eighth", eighth), ("full", full)):
-        model = ContinuumModel(symmetry=name)
-        k[name] = run_curve(spec, model, mesh, protocol, SolverOptions(force_tol=1e-10), jobs=1).k0
-    assert np.isclose(k["eighth"], k["full"], rtol=1e-6)
+    eighth, full = eighth_and_full_k0(TypeI.from_ratios(r_over_t=2.0), 2.0)
+    assert np.isclose(eighth, full, rtol=1e-6)
 
 
 def test_continuum_options_are_validated():

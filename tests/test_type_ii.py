@@ -8,13 +8,11 @@ import math
 import numpy as np
 import pytest
 
+from conftest import eighth_and_full_k0
 from inflatables.cli import main
 from inflatables.geometry import GeometryError, TypeII
-from inflatables.mesh import mirror_eighth
 from inflatables.meshing import mesh_particle
-from inflatables.models.continuum import ContinuumModel
 from inflatables.models.pressure import cavity_volume
-from inflatables.protocol import Protocol, SolverOptions, run_curve
 
 #: The authors' label key (r/t, Ra/t, R/t, H/t) for three of the particles.
 A, G, M = (1.5, 6, 10, 5), (0.1, 6, 10, 5), (0.75, 3, 5, 2.5)
@@ -55,15 +53,8 @@ def test_cavity_volume_matches_the_analytic_ring():
 
 
 def test_eighth_and_mirrored_full_model_give_the_same_k():
-    spec = particle(A)
-    eighth = mesh_particle(spec, 4.0, order=2, symmetry="eighth")  # coarse: the same mesh twice
-    full = mirror_eighth(eighth)
-    protocol = Protocol((0.0,), max_strain=0.00875, fit_max_strain=0.00875)  # one 0.35 mm step
-    k = {}
-    for name, mesh in (("eighth", eighth), ("full", full)):
-        model = ContinuumModel(symmetry=name)
-        k[name] = run_curve(spec, model, mesh, protocol, SolverOptions(force_tol=1e-10), jobs=1).k0
-    assert np.isclose(k["eighth"], k["full"], rtol=1e-6)
+    eighth, full = eighth_and_full_k0(particle(A), 4.0)  # coarse: the same mesh twice
+    assert np.isclose(eighth, full, rtol=1e-6)
 
 
 @pytest.mark.parametrize(

@@ -24,6 +24,7 @@ import numpy as np
 
 from .. import __version__
 from ..io import OutputError, check_output_folder, staged_folder, write_marker, write_table
+from .cases import add_run_args, report_failures, run_cases
 
 HELP = "run the paper's type I study (Figs. 4-6) and write report.html"
 
@@ -46,22 +47,13 @@ def add_args(p: argparse.ArgumentParser) -> None:
         default=None,
         help="N_r mesh realisations of the spring network (default 6, quick 2)",
     )
-    p.add_argument("--jobs", type=int, default=1, help="cases run in parallel (default 1)")
-    p.add_argument("--cache", default=None, help="cache folder (default: OUT.cache)")
-    p.add_argument(
-        "--retry-failed",
-        action="store_true",
-        help="recompute the cases cached as failures (the results stay cached)",
-    )
-    p.add_argument("--out", required=True, help="output folder")
-    p.add_argument("--quiet", action="store_true", help="no progress bar or table")
+    add_run_args(p)
 
 
 def run(args: argparse.Namespace) -> int:
     from ..cli import EXIT_BAD_INPUT, EXIT_FAILED
     from ..experiments import DataError, load_type_i
     from ..reproduce import type_i_paper
-    from ..study import in_cache, run_study
 
     start = time.perf_counter()
     try:
@@ -75,19 +67,11 @@ def run(args: argparse.Namespace) -> int:
     except (ValueError, OutputError, DataError) as exc:
         print(f"inflatables reproduce: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    cache = Path(args.cache) if args.cache else out.with_name(out.name + ".cache")
     cases = [pc.case for pc in paper_cases]
-    cached = in_cache(cases, cache, args.retry_failed)
-    try:
-        results = run_study(
-            cases, cache, jobs=args.jobs, progress=not args.quiet, retry_failed=args.retry_failed
-        )
-    except Exception as exc:  # an unexpected error: report it, keep the finished cases
-        print(
-            f"inflatables reproduce: error: {exc}; finished cases are cached in {cache}",
-            file=sys.stderr,
-        )
+    ran = run_cases("inflatables reproduce", cases, args, out)
+    if ran is None:
         return EXIT_FAILED
+    results, cached, cache = ran
     failed = [r for r in results if "failed" in r]
     with staged_folder(out) as tmp:
         agreement = _write(tmp, args, paper_cases, results, cached, measured, cache, start)
@@ -106,13 +90,7 @@ def run(args: argparse.Namespace) -> int:
             f"{len(cases) - sum(cached)} computed) in {wall:.1f} s"
         )
     if failed:
-        print(
-            f"inflatables reproduce: {len(failed)} of {len(cases)} cases gave no result "
-            "(listed in failed.csv and the report):",
-            file=sys.stderr,
-        )
-        for r in failed:
-            print(f"  {r['label']}: {r['failed'][:300]}", file=sys.stderr)
+        report_failures("inflatables reproduce", failed, len(cases), "failed.csv and the report")
         return EXIT_FAILED
     return 0
 

@@ -25,7 +25,7 @@ import numpy as np
 from .. import __version__
 from ..io import OutputError, check_output_folder, staged_folder, write_marker, write_table
 from ..studies import STUDIES
-from ..study import in_cache, run_study
+from .cases import add_run_args, report_failures, run_cases
 
 HELP = "run a named study of many cases (cached, parallel): " + ", ".join(STUDIES)
 
@@ -33,21 +33,13 @@ HELP = "run a named study of many cases (cached, parallel): " + ", ".join(STUDIE
 def add_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("name", choices=sorted(STUDIES), help="the study")
     p.add_argument("--quick", action="store_true", help="coarse mesh, three pressures")
-    p.add_argument("--jobs", type=int, default=1, help="cases run in parallel (default 1)")
-    p.add_argument("--cache", default=None, help="cache folder (default: OUT.cache)")
-    p.add_argument(
-        "--retry-failed",
-        action="store_true",
-        help="recompute the cases cached as failures (the results stay cached)",
-    )
     p.add_argument(
         "--experiments",
         metavar="PATH",
         default=None,
         help="root of the authors' data repository (type II curves in the figures)",
     )
-    p.add_argument("--out", required=True, help="output folder")
-    p.add_argument("--quiet", action="store_true", help="no progress bar or table")
+    add_run_args(p)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -65,16 +57,10 @@ def run(args: argparse.Namespace) -> int:
         print(f"inflatables study: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     cases = STUDIES[args.name](quick=args.quick)
-    cache = Path(args.cache) if args.cache else out.with_name(out.name + ".cache")
-    cached = in_cache(cases, cache, args.retry_failed)
-    try:
-        results = run_study(
-            cases, cache, jobs=args.jobs, progress=not args.quiet, retry_failed=args.retry_failed
-        )
-    except Exception as exc:  # a case that failed: report it, keep the cache of the others
-        print(f"inflatables study: error: {exc}; finished cases are cached in {cache}",
-              file=sys.stderr)  # fmt: skip
+    ran = run_cases("inflatables study", cases, args, out)
+    if ran is None:
         return EXIT_FAILED
+    results, cached, cache = ran
     failed = [r for r in results if "failed" in r]
     results = [r for r in results if "failed" not in r]
     rows, summary = _tables(results)
@@ -100,10 +86,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"wrote {out}/ (report.html, results.csv, summary.csv, failed.csv, figures) "
               f"in {time.perf_counter() - start:.1f} s")  # fmt: skip
     if failed:
-        print(f"inflatables study: {len(failed)} of {len(failed) + len(results)} cases gave no "
-              "result (listed in failed.csv):", file=sys.stderr)  # fmt: skip
-        for r in failed:
-            print(f"  {r['label']}: {r['failed'][:300]}", file=sys.stderr)
+        report_failures("inflatables study", failed, len(cases), "failed.csv")
         return EXIT_FAILED
     return 0
 
