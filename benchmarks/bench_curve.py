@@ -20,7 +20,8 @@ import numpy as np
 from inflatables.geometry import TypeI
 from inflatables.meshing import mesh_particle
 from inflatables.models.network import SpringModel
-from inflatables.protocol import Protocol, SolverOptions, run_curve
+from inflatables.protocol import Protocol, run_curve
+from inflatables.solvers import SolverOptions
 from inflatables.units import PSI_IN_KPA
 
 

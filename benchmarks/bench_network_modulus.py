@@ -14,7 +14,7 @@ from __future__ import annotations
 import time
 
 from inflatables.calibration import uniaxial_block_test
-from inflatables.models.springs import spring_network
+from inflatables.terms.springs import spring_network
 
 
 def main() -> None:

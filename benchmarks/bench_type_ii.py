@@ -20,9 +20,9 @@ import time
 
 from inflatables.models.continuum import ContinuumModel
 from inflatables.models.network import SpringModel
-from inflatables.protocol import SolverOptions
 from inflatables.simulation import simulate
-from inflatables.studies import FULL_MESH_MM, TYPE_II_LABELS, type_ii_particle
+from inflatables.solvers import SolverOptions
+from inflatables.studies.type_ii_paper import FULL_MESH_MM, TYPE_II_LABELS, type_ii_particle
 
 
 def cpu_seconds() -> float:

@@ -21,10 +21,12 @@ import time
 from dataclasses import replace
 
 from inflatables.geometry import TypeI
+from inflatables.materials import PRESETS
 from inflatables.meshing import mesh_particle
+from inflatables.models.contact import FlatContact
 from inflatables.models.continuum import ContinuumModel
-from inflatables.models.hyperelastic import PRESETS
-from inflatables.protocol import Protocol, SolverOptions, run_curve
+from inflatables.protocol import Protocol, run_curve
+from inflatables.solvers import SolverOptions
 from inflatables.units import PSI_IN_KPA
 
 ONE_PSI = PSI_IN_KPA * 1e-3  # MPa
@@ -32,7 +34,7 @@ ONE_PSI = PSI_IN_KPA * 1e-3  # MPa
 
 def run(rt: float, h: float, model: ContinuumModel, jobs: int) -> str:
     spec = TypeI.from_ratios(r_over_t=rt, cavity_corner="offset")  # the paper's literal reading
-    mesh = mesh_particle(spec, h, 0, **model.mesh_options)
+    mesh = mesh_particle(spec, h, 0, *model.mesh_options)
     start = time.perf_counter()
     c = run_curve(spec, model, mesh, Protocol((0.0, ONE_PSI)), SolverOptions(), jobs=jobs)
     wall = time.perf_counter() - start
@@ -53,7 +55,7 @@ def main() -> None:
     parser.add_argument("--jobs", type=int, default=1)
     args = parser.parse_args()
     studies = args.study.split(",")
-    base = ContinuumModel(material=PRESETS["paper-neo-hookean"], friction=0.15)
+    base = ContinuumModel(material=PRESETS["paper-neo-hookean"], contact=FlatContact(0.15))
     if "mesh" in studies:
         print("mesh convergence (NH C10 = 30 kPa, K = 1000 mu, k_n = 100 E/h, mu = 0.15)")
         for rt in (0.0, 2.0):
@@ -68,7 +70,12 @@ def main() -> None:
     if "contact" in studies:
         print(f"contact penalty (h = {args.size:g} mm)")
         for kn in (30.0, 100.0, 300.0):
-            line = run(0.0, args.size, replace(base, contact_stiffness=kn), args.jobs)
+            line = run(
+                0.0,
+                args.size,
+                replace(base, contact=FlatContact(0.15, contact_stiffness=kn)),
+                args.jobs,
+            )
             print(f"  k_n {kn:5g} E/h: " + line, flush=True)
 
 

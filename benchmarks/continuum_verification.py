@@ -12,12 +12,17 @@ from __future__ import annotations
 
 import numpy as np
 
-from inflatables.analytic import thick_sphere_pressure, uniaxial_nominal_stress
 from inflatables.energy import Total
-from inflatables.meshing import mesh_block, mesh_spherical_shell
-from inflatables.models.hyperelastic import PRESETS, Material, hyperelastic
-from inflatables.models.pressure import PressureLoad, cavity_volume
+from inflatables.materials import PRESETS, Material
 from inflatables.solvers import newton_minimize
+from inflatables.terms.hyperelastic import hyperelastic
+from inflatables.terms.pressure import PressureLoad, cavity_volume
+from inflatables.verification import (
+    mesh_block,
+    mesh_spherical_shell,
+    thick_sphere_pressure,
+    uniaxial_nominal_stress,
+)
 
 LAWS = [
     PRESETS["paper-neo-hookean"],

@@ -29,10 +29,12 @@ import numpy as np
 
 from inflatables.experiments import agreement, load_type_i
 from inflatables.geometry import TypeI
+from inflatables.materials import PRESETS, Material
 from inflatables.meshing import mesh_particle
+from inflatables.models.contact import FlatContact
 from inflatables.models.continuum import ContinuumModel
-from inflatables.models.hyperelastic import PRESETS, Material
-from inflatables.protocol import PressureLimitError, Protocol, SolverOptions, run_curve
+from inflatables.protocol import PressureLimitError, Protocol, run_curve
+from inflatables.solvers import SolverOptions
 from inflatables.units import kpa_to_psi, mpa_to_kpa, parse_pressures
 
 DATA = Path(__file__).resolve().parents[2] / "shared" / "reference" / "Inflatable-particles"
@@ -84,8 +86,8 @@ for _cap in (2.5, 3.0):  # thicker end caps (the paper gives one "wall thickness
 
 
 def run_case(material: Material, friction: float, spec: TypeI, h: float, pressures) -> dict:
-    model = ContinuumModel(material=material, friction=friction)
-    mesh = mesh_particle(spec, h, 0, **model.mesh_options)
+    model = ContinuumModel(material=material, contact=FlatContact(friction=friction))
+    mesh = mesh_particle(spec, h, 0, *model.mesh_options)
     start = time.perf_counter()
     try:
         curve = run_curve(spec, model, mesh, Protocol(tuple(pressures)), SolverOptions(), jobs=1)

@@ -72,7 +72,8 @@ def eighth_and_full_k0(spec, mesh_size: float) -> tuple[float, float]:
     whole, over one 0.35 mm compression step, each to |F| < 1e-10 N."""
     from inflatables.mesh import mirror_eighth
     from inflatables.models.continuum import ContinuumModel
-    from inflatables.protocol import Protocol, SolverOptions, run_curve
+    from inflatables.protocol import Protocol, run_curve
+    from inflatables.solvers import SolverOptions
 
     eighth = mesh_particle(spec, mesh_size, order=2, symmetry="eighth")
     strain = 0.35 / (2 * spec.radius)

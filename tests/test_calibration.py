@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from inflatables.calibration import network_block_test
-from inflatables.meshing import mesh_block
-from inflatables.models.springs import affine_modulus, spring_network
+from inflatables.terms.springs import affine_modulus, spring_network
+from inflatables.verification import mesh_block
 
 
 def test_affine_modulus_is_ns_ul_over_6():

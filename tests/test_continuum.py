@@ -11,17 +11,24 @@ from conftest import (
     finite_difference_hessian,
     sampled_dofs,
 )
-from inflatables.analytic import thick_sphere_pressure, uniaxial_nominal_stress
 from inflatables.energy import Total
 from inflatables.geometry import TypeI
+from inflatables.materials import Material
 from inflatables.mesh import mirror_eighth
-from inflatables.meshing import mesh_block, mesh_particle, mesh_spherical_shell
+from inflatables.meshing import mesh_particle
+from inflatables.models.contact import FlatContact
 from inflatables.models.continuum import ContinuumModel
-from inflatables.models.flat_plates import flat_plates
-from inflatables.models.hyperelastic import Material, hyperelastic
-from inflatables.models.pressure import PressureLoad, cavity_volume
-from inflatables.protocol import Protocol, SolverOptions, run_curve
-from inflatables.solvers import newton_minimize
+from inflatables.protocol import Protocol, run_curve
+from inflatables.solvers import SolverOptions, newton_minimize
+from inflatables.terms.flat_plates import flat_plates
+from inflatables.terms.hyperelastic import hyperelastic
+from inflatables.terms.pressure import PressureLoad, cavity_volume
+from inflatables.verification import (
+    mesh_block,
+    mesh_spherical_shell,
+    thick_sphere_pressure,
+    uniaxial_nominal_stress,
+)
 
 LAWS = [
     Material("neo-hookean", (0.03,)),
@@ -141,13 +148,13 @@ def test_eighth_and_mirrored_full_model_give_the_same_k():
 
 def test_continuum_options_are_validated():
     with pytest.raises(ValueError, match="law"):
-        Material("ogden", (0.03,))
+        Material("no-such-law", (0.03,))
     with pytest.raises(ValueError, match="constant"):
         Material("yeoh", (0.03,))
     with pytest.raises(ValueError, match="shear modulus"):
         Material("mooney-rivlin", (0.01, -0.02))
     with pytest.raises(ValueError, match="friction"):
-        ContinuumModel(friction=-1.0)
+        ContinuumModel(contact=FlatContact(friction=-1.0))
     with pytest.raises(ValueError, match="needs a mesh"):
         ContinuumModel().build(mesh_particle(TypeI(), 2.0), TypeI())
 
@@ -197,7 +204,7 @@ def test_compression_increments_are_cut_when_they_do_not_converge():
     is finer, so not exactly)."""
     spec = TypeI.from_ratios(r_over_t=2.0)
     model = ContinuumModel()
-    mesh = mesh_particle(spec, 2.0, 0, **model.mesh_options)
+    mesh = mesh_particle(spec, 2.0, 0, *model.mesh_options)
     protocol = Protocol((0.0,))
     plain = run_curve(spec, model, mesh, protocol, SolverOptions(), jobs=1)
     cut = run_curve(spec, model, mesh, protocol, SolverOptions(max_iterations=6), jobs=1)

@@ -8,9 +8,9 @@ from scipy.spatial.transform import Rotation
 
 from conftest import finite_difference_gradient, finite_difference_hessian
 from inflatables.energy import Total
-from inflatables.models.plates import rough_plates
-from inflatables.models.pressure import PressureLoad, cavity_volume
-from inflatables.models.springs import spring_network, stretch_energy
+from inflatables.terms.pressure import PressureLoad, cavity_volume
+from inflatables.terms.rough_plates import rough_plates
+from inflatables.terms.springs import spring_network, stretch_energy
 
 
 def _deformed(mesh, rng, amplitude=0.15):

@@ -7,7 +7,8 @@ import pytest
 
 from inflatables.geometry import TypeI
 from inflatables.mesh import boundary_faces
-from inflatables.meshing import MeshingError, mesh_block, mesh_particle
+from inflatables.meshing import MeshingError, mesh_particle
+from inflatables.verification import mesh_block
 
 
 def test_default_mesh_counts_match_the_issue(default_mesh):

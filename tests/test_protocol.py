@@ -9,7 +9,8 @@ from inflatables.analysis import fit_stiffness, particle_size, top_fraction_mean
 from inflatables.geometry import TypeI
 from inflatables.meshing import mesh_particle
 from inflatables.models.network import SpringModel
-from inflatables.protocol import PressureLimitError, Protocol, SolverOptions, run_curve
+from inflatables.protocol import PressureLimitError, Protocol, run_curve
+from inflatables.solvers import SolverOptions
 from inflatables.units import PSI_IN_KPA
 
 
@@ -136,7 +137,7 @@ def test_a_stalled_quasi_newton_equilibrium_is_finished_by_fire(paper_particle, 
     tolerance's effect, and the fallback is counted."""
     from dataclasses import replace
 
-    from inflatables import protocol as proto
+    from inflatables.solvers import policies as proto
 
     model = SpringModel(a=0.0, u_l=0.018 * 8)
     args = (paper_particle, model, coarse_mesh, Protocol((0.0,)), SolverOptions(force_tol=1e-9))

@@ -11,7 +11,7 @@ import pytest
 
 from conftest import REFERENCE
 from inflatables.cli import main
-from inflatables.reproduce import R_OVER_T, type_i_paper
+from inflatables.studies.type_i_paper import R_OVER_T, type_i_paper
 
 DATA = REFERENCE / "Inflatable-particles"
 FIGURES = ("fig4a_k_over_k0", "fig4b_scaling", "fig4c_strain_sections",
@@ -126,7 +126,7 @@ def test_agreement_of_a_curve_cut_short_is_nan_not_partial():
     from pathlib import Path
 
     from inflatables.experiments import Measured
-    from inflatables.reproduce import agreement_table
+    from inflatables.studies.type_i_paper import agreement_table
 
     p = np.linspace(0, 6.894757, 11)
     measured = {0.0: Measured(Path("m.txt"), p, 0.14 - 0.002 * p, np.full(11, 0.002))}

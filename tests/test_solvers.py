@@ -8,7 +8,6 @@ import pytest
 from inflatables.analysis import rigid_align
 from inflatables.energy import BlockHessian, Total
 from inflatables.models.network import SpringModel
-from inflatables.models.pressure import PressureLoad, cavity_volume
 from inflatables.solvers import (
     Cholesky,
     ConvergenceError,
@@ -19,6 +18,7 @@ from inflatables.solvers import (
     quasi_newton_minimize,
 )
 from inflatables.solvers.linear import NotPositiveDefinite, fill_reducing_ordering
+from inflatables.terms.pressure import PressureLoad, cavity_volume
 
 
 class Quadratic:
@@ -108,8 +108,8 @@ def test_methods_agree_on_a_compression_step_from_the_same_start(paper_particle,
         quasi_newton_minimize(energy, default_mesh.nodes, tol, max_step=0.5).x,
         default_mesh.nodes,
     )
-    left, right = built.plates.touching(start)
-    plates = built.plates.moved(left + 0.175, right - 0.175)
+    left, right = built.contact.touching(start)
+    plates = built.contact.moved(left + 0.175, right - 0.175)
     problem = Total((*energy.terms, plates))
     forces, states = {}, {}
     for method in ("fire", "newton", "quasi-newton"):

@@ -82,7 +82,11 @@ def test_study_command_tabulates_caches_and_rerenders(tmp_path, monkeypatch, cap
     from inflatables import studies
     from inflatables.cli import main
 
-    monkeypatch.setitem(studies.STUDIES, "tiny", lambda quick=False: small_cases()[:2])
+    monkeypatch.setitem(
+        studies.STUDIES,
+        "tiny",
+        studies.Study("tiny", "tiny", lambda quick, trials: small_cases()[:2]),
+    )
     out = tmp_path / "tiny"
     assert main(["study", "tiny", "--out", str(out), "--quiet"]) == 0
     with open(out / "summary.csv") as fh:
@@ -97,7 +101,7 @@ def test_study_command_tabulates_caches_and_rerenders(tmp_path, monkeypatch, cap
 
 
 def test_type_ii_paper_study_has_every_labelled_particle():
-    from inflatables.studies import TYPE_II_LABELS, type_ii_paper, type_ii_particle
+    from inflatables.studies.type_ii_paper import TYPE_II_LABELS, type_ii_paper, type_ii_particle
 
     cases = type_ii_paper(quick=True)
     assert len(cases) == 2 * len(TYPE_II_LABELS) == 26
@@ -113,12 +117,14 @@ def test_a_case_without_result_is_reported_not_tabulated(tmp_path, monkeypatch, 
 
     from inflatables import studies
     from inflatables.cli import main
-    from inflatables.protocol import SolverOptions
+    from inflatables.solvers import SolverOptions
 
     good = small_cases()[0]
     bad = Case(good.particle, good.model, good.pressures_kpa, good.mesh_size, good.seed,
                solver=SolverOptions(max_iterations=1), label="starved")  # fmt: skip
-    monkeypatch.setitem(studies.STUDIES, "mixed", lambda quick=False: [good, bad])
+    monkeypatch.setitem(
+        studies.STUDIES, "mixed", studies.Study("mixed", "mixed", lambda quick, trials: [good, bad])
+    )
     out = tmp_path / "mixed"
     assert main(["study", "mixed", "--out", str(out), "--quiet"]) == 3
     assert "1 of 2 cases gave no result" in capsys.readouterr().err
@@ -135,11 +141,17 @@ def test_type_ii_report_with_measured_curves(tmp_path, monkeypatch):
     drawn; a label key that disagrees with the study's ratios is named."""
     from inflatables import studies
     from inflatables.cli import main
-    from inflatables.studies import type_ii_particle
+    from inflatables.studies.type_ii_paper import type_ii_particle
 
     case = Case(type_ii_particle("A"), SpringModel(a=0.0), (0.0, 1.0), mesh_size=3.0,
                 label="A springs")  # fmt: skip
-    monkeypatch.setitem(studies.STUDIES, "type-ii-paper", lambda quick=False: [case])
+    from dataclasses import replace
+
+    monkeypatch.setitem(
+        studies.STUDIES,
+        "type-ii-paper",
+        replace(studies.STUDIES["type-ii-paper"], cases=lambda quick, trials: [case]),
+    )
     folder = tmp_path / "data" / "Experimental data" / "Type II particles"
     folder.mkdir(parents=True)
     (folder / "particle_label-key.txt").write_text("#label r/t Ra/t R/t H/t\nA 1.5 6 10 5\n")
@@ -158,7 +170,7 @@ def test_type_ii_report_with_measured_curves(tmp_path, monkeypatch):
 
 
 def test_retry_failed_recomputes_only_the_cached_failures(tmp_path):
-    from inflatables.protocol import SolverOptions
+    from inflatables.solvers import SolverOptions
     from inflatables.study import in_cache
 
     good = small_cases()[0]

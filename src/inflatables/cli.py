@@ -1,8 +1,8 @@
 """Command-line interface: thin parsing around the API, clear errors, exit codes.
 
-Exit codes: 0 success, 2 bad input (parameter out of range, unreadable option),
-3 the simulation could not produce a result (a pressure the particle cannot hold, a
-minimiser that did not converge, a meshing failure).
+Exit codes (:mod:`inflatables.commands`): 0 success, 2 bad input (parameter out of range,
+unreadable option), 3 the simulation could not produce a result (a pressure the particle
+cannot hold, a minimiser that did not converge, a meshing failure).
 """
 
 from __future__ import annotations
@@ -22,7 +22,6 @@ COMMANDS = {
     "study": study_command,
     "reproduce": reproduce_command,
 }
-EXIT_BAD_INPUT, EXIT_FAILED = 2, 3
 
 
 def build_parser() -> argparse.ArgumentParser:

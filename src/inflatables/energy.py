@@ -1,26 +1,23 @@
-"""The energy interface shared by every model term and every solver.
+"""Sums of energy terms and their sparse Hessians.
 
-A term is any object with
-
-- ``value(x) -> float``                        energy in N*mm,
-- ``value_and_gradient(x) -> (float, (N, 3))`` gradient in N (minus the force on each node),
-- ``hessian(x, definite=False) -> BlockHessian`` 3x3 node blocks, N/mm; with
-  ``definite=True`` a term may return a positive semi-definite approximation (its
-  negative curvatures clamped) for use as a preconditioner,
-
-where ``x`` is the (N, 3) array of node positions in mm. Terms are built by factories
-that close over the static data (topology, rest lengths, parameters); only ``x``
-moves. :class:`Total` sums terms and is itself a term, so solvers minimise whatever
-sum they are given and know nothing about particles.
+A term is an :class:`~inflatables.contracts.EnergyTerm` (value, gradient, Hessian of the
+(N, 3) node positions in mm). :class:`BlockHessian` is the Hessian as a list of 3x3 node
+blocks (N/mm); :class:`Total` sums terms and is itself a term, so solvers minimise
+whatever sum they are given and know nothing about particles. The helpers build the
+block lists of pair and mirrored interactions and scatter per-item vectors onto nodes.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.sparse as sp
+
+if TYPE_CHECKING:
+    from .contracts import EnergyTerm
 
 
 @dataclass(frozen=True, eq=False)
@@ -37,7 +34,7 @@ class BlockHessian:
     blocks: np.ndarray
 
     @staticmethod
-    def concatenate(parts: list[BlockHessian]) -> BlockHessian:
+    def concatenate(parts: Sequence[BlockHessian]) -> BlockHessian:
         return BlockHessian(
             parts[0].n_nodes,
             np.concatenate([p.rows for p in parts]),
@@ -72,20 +69,11 @@ class BlockHessian:
         return self.tobsr().toarray()
 
 
-@runtime_checkable
-class Energy(Protocol):
-    def value(self, x: np.ndarray) -> float: ...
-
-    def value_and_gradient(self, x: np.ndarray) -> tuple[float, np.ndarray]: ...
-
-    def hessian(self, x: np.ndarray, definite: bool = False) -> BlockHessian: ...
-
-
 @dataclass(frozen=True)
 class Total:
-    """Sum of energy terms."""
+    """Sum of energy terms (itself an energy term)."""
 
-    terms: tuple
+    terms: Sequence[EnergyTerm]
 
     def value(self, x: np.ndarray) -> float:
         return float(sum(t.value(x) for t in self.terms))

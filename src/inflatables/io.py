@@ -92,51 +92,41 @@ def _force_rows(result):
 def write_states_vtu(result, folder: Path) -> None:
     """ParaView files of the first trial's inflated and compressed states.
 
-    Tetrahedra carry the displacement (points) and, for the continuum model, the
-    element-mean maximum principal strain <lambda_1> - 1 (cells); the spring network adds
-    a file of line cells with each spring's strain. A model cut by symmetry is written
-    whole (mirrored), as the particle looks.
+    Tetrahedra carry the displacement (points) and the model's fields
+    (:meth:`~inflatables.contracts.BuiltModel.fields`: for the continuum model the
+    element-mean maximum principal strain <lambda_1> - 1, for the spring network each
+    node's largest spring strain); a model with springs adds a file of line cells with
+    each spring's strain. A model cut by symmetry is written whole (mirrored), as the
+    particle looks.
     """
     import meshio
 
-    from .analysis import principal_stretches
-    from .elements import reference_gradients
     from .mesh import mirror_eighth
 
-    mesh, curve = result.meshes[0], result.curves[0]
+    mesh, curve, built = result.meshes[0], result.curves[0], result.built[0]
     folder.mkdir()
-    springs = mesh.order == 1 and "springs" in curve.model_summary
     cell_type = "tetra10" if mesh.order == 2 else "tetra"
     if mesh.symmetry == "eighth":
         shown, source, signs = mirror_eighth(mesh, with_map=True)
     else:
         shown, source, signs = mesh, np.arange(mesh.n_nodes), np.ones(mesh.nodes.shape)
     copies = len(shown.tets) // len(mesh.tets)
-    degree = 2 if mesh.order == 2 else 1
-    dn = None if springs else reference_gradients(mesh.nodes, mesh.tets, degree)[0]
-    edges = mesh.edges
-    rest = np.linalg.norm(mesh.nodes[edges[:, 1]] - mesh.nodes[edges[:, 0]], axis=1)
     entries = []
     for i, record in enumerate(curve.records):
         p_kpa = float(mpa_to_kpa(record.pressure))
         for state, x in (("inflated", record.inflated), ("compressed", record.compressed)):
             name = f"{state}_{i:02d}_{p_kpa:.3f}kPa"
+            fields = built.fields(x)
             x_shown = x[source] * signs
             point_data = {"displacement_mm": x_shown - shown.nodes}
-            cell_data = {}
-            if springs:
-                stretch = np.linalg.norm(x[edges[:, 1]] - x[edges[:, 0]], axis=1) / rest
-                node_max = np.zeros(mesh.n_nodes)
-                np.maximum.at(node_max, edges[:, 0], stretch - 1)
-                np.maximum.at(node_max, edges[:, 1], stretch - 1)
-                point_data["max_spring_strain"] = node_max
+            point_data.update({k: v[source] for k, v in fields.point_data.items()})
+            cell_data = {k: [np.tile(v, copies)] for k, v in fields.cell_data.items()}
+            if fields.lines is not None:
                 meshio.write(
                     folder / f"{name}_springs.vtu",
-                    meshio.Mesh(x, [("line", edges)], cell_data={"spring_strain": [stretch - 1]}),
-                )
-            else:
-                lam = principal_stretches(x, mesh.tets, dn)
-                cell_data["max_principal_strain"] = [np.tile(lam[..., 0].mean(axis=1) - 1, copies)]
+                    meshio.Mesh(x, [("line", fields.lines)],
+                                cell_data={k: [v] for k, v in (fields.line_data or {}).items()}),
+                )  # fmt: skip
             meshio.write(
                 folder / f"{name}.vtu",
                 meshio.Mesh(x_shown, [(cell_type, shown.tets)], point_data=point_data,
@@ -218,12 +208,10 @@ def write_strain_sections(result, folder: Path) -> None:
 
 
 def _title(result) -> str:
-    spec, model = result.particle, result.model
+    spec = result.particle
     return (
         f"type {spec.kind}, r/t = {spec.r_over_t:g}, H/t = {spec.h_over_t:g}, "
         f"R/t = {spec.R_over_t:g}"
         + (f", Ra/t = {spec.Ra_over_t:g}" if spec.kind == "II" else "")
-        + f"; {model.name}"
-        + (f", a = {model.a:g}" if hasattr(model, "a") else "")
-        + f"; N_r = {len(result.curves)}"
+        + f"; {result.model.label()}; N_r = {len(result.curves)}"
     )

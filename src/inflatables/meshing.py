@@ -1,15 +1,23 @@
-"""gmsh builders: particle spec -> tagged tetrahedral :class:`~inflatables.mesh.Mesh`.
+"""gmsh: particle spec -> tagged gmsh model -> :class:`~inflatables.mesh.Mesh`.
 
-The silicone is the region between the outer and cavity profiles of the spec (rounded
-rectangles in the (rho, z) half-plane, see :mod:`inflatables.geometry`), revolved by
-2 pi about z with OpenCASCADE and meshed with gmsh's 3D Delaunay algorithm at a target
-edge length. Surfaces are tagged ``cavity`` and ``outer`` by testing a point of each
-against the cavity profile, and the triangles are then oriented by their tetrahedra.
+Two steps, as in dolfinx's gmsh demos:
 
-Independent mesh realisations (the paper's N_r repeated runs) come from ``seed``: it
-sets gmsh's random seed and rotates the revolution seam about the axis by a
-seed-dependent angle, which changes the surface and volume meshes while keeping the
-solid the same. The same seed and size give the same mesh.
+1. a builder, :func:`build_particle`, adds the particle's solid to a gmsh model and
+   returns its physical groups by name (``silicone``; surfaces ``cavity``, ``outer``
+   and, for an eighth, ``symmetry``). The silicone is the region between the outer and
+   cavity profiles of the spec (rounded rectangles in the (rho, z) half-plane, see
+   :mod:`inflatables.geometry`), revolved about z with OpenCASCADE. Surfaces are tagged
+   ``cavity`` or ``outer`` by testing points of their boundary against the cavity
+   profile;
+2. :func:`generate` meshes the model with gmsh's 3D Delaunay algorithm at a target edge
+   length, and :func:`model_to_mesh` converts it: nodes, the tetrahedra of the solid and
+   the triangles of each surface group, renumbered and oriented by their tetrahedra.
+
+:func:`mesh_particle` runs both in a gmsh session. Independent mesh realisations (the
+paper's N_r repeated runs) come from ``seed``: it sets gmsh's random seed and rotates
+the revolution seam about the axis by a seed-dependent angle, which changes the surface
+and volume meshes while keeping the solid the same. The same seed and size give the
+same mesh. Errors are raised, never returned.
 """
 
 from __future__ import annotations
@@ -23,10 +31,18 @@ from .geometry import RevolvedProfile
 from .mesh import TET_FLIP, Mesh, orient_faces, tet_signed_volumes
 
 GOLDEN = (math.sqrt(5) - 1) / 2
+SYMMETRIES = ("full", "eighth")
+#: gmsh element types: tetrahedra and triangles of order 1 and 2.
+TET_TYPE, TRI_TYPE = {1: 4, 2: 11}, {1: 2, 2: 9}
 
 
 class MeshingError(RuntimeError):
     """gmsh could not build or mesh the particle."""
+
+
+class InvalidMeshError(MeshingError):
+    """gmsh made a mesh that is not a valid solid (an inverted curved tetrahedron, a
+    surface triangle that belongs to no tetrahedron, surfaces that do not close)."""
 
 
 @contextlib.contextmanager
@@ -45,6 +61,9 @@ def gmsh_session():
         yield gmsh
     finally:
         gmsh.finalize()
+
+
+# -- 1. the builder ---------------------------------------------------------------------
 
 
 def _profile_face(occ, p: RevolvedProfile) -> int:
@@ -86,7 +105,7 @@ def _profile_face(occ, p: RevolvedProfile) -> int:
     return occ.addPlaneSurface([loop])
 
 
-def _surface_points(gmsh, tag: int) -> np.ndarray:
+def surface_points(model, tag: int) -> np.ndarray:
     """Points (K, 3) on a surface's boundary curves (their parametric midpoints).
 
     The middle of a surface's parameter range need not lie on the surface (a flat ring
@@ -94,70 +113,170 @@ def _surface_points(gmsh, tag: int) -> np.ndarray:
     boundary curves always do.
     """
     points = []
-    for _, curve in gmsh.model.getBoundary([(2, tag)], oriented=False):
-        lo, hi = gmsh.model.getParametrizationBounds(1, abs(curve))
-        points.append(gmsh.model.getValue(1, abs(curve), [0.5 * (lo[0] + hi[0])]))
+    for _, curve in model.getBoundary([(2, tag)], oriented=False):
+        lo, hi = model.getParametrizationBounds(1, abs(curve))
+        points.append(model.getValue(1, abs(curve), [0.5 * (lo[0] + hi[0])]))
     return np.asarray(points, dtype=float).reshape(-1, 3)
 
 
-SYMMETRIES = ("full", "eighth")
+def is_symmetry_plane(model, tag: int, tol: float) -> bool:
+    """Whether surface ``tag`` lies in one of the planes x = 0, y = 0 or z = 0."""
+    box = np.array(model.getBoundingBox(2, tag))
+    return bool(np.any((box[3:] - box[:3] < tol) & (np.abs(box[:3]) < tol)))
 
 
-def mesh_particle(
-    spec, mesh_size: float = 1.0, seed: int = 0, order: int = 1, symmetry: str = "full"
-) -> Mesh:
-    """Mesh a particle spec; see :func:`_mesh_particle`.
+def tag_groups(model, volume: int, groups: dict[str, list[int]]) -> dict[str, list[int]]:
+    """Add the physical groups (the solid ``silicone`` and each named surface group)."""
+    model.addPhysicalGroup(3, [volume], name="silicone")
+    for name, tags in groups.items():
+        if tags:
+            model.addPhysicalGroup(2, tags, name=name)
+    return {"silicone": [volume], **groups}
 
-    If the mesh comes out invalid (a curved 10-node tetrahedron inverted on a fillet much
-    smaller than the elements, or a surface triangle gmsh's optimiser detached), it is
-    made again the careful way: linear tetrahedra optimised first, then raised to second
-    order and the curved elements untangled (gmsh's high-order optimiser). Valid meshes
-    are never remeshed, so they stay as they were.
+
+def build_particle(model, spec, seed: int = 0, symmetry: str = "full") -> dict[str, list[int]]:
+    """Add the particle ``spec`` (outer and cavity profiles) to the gmsh ``model``.
+
+    ``symmetry="eighth"`` keeps the part x, y, z >= 0 (the mirror planes of a particle
+    between plates moving along x) and ignores the seam rotation of ``seed``. Returns the
+    physical groups by name: ``silicone`` (the volume), ``cavity``, ``outer`` and
+    ``symmetry`` (surface tags).
     """
+    outer, cavity = spec.outer_profile(), spec.cavity_profile()
+    eighth = symmetry == "eighth"
+    angle = 0.0 if eighth else 2 * math.pi * ((seed * GOLDEN) % 1.0)
+    scale = max(outer.rho_outer, outer.half_height)
+    occ = model.occ
+    model.add("particle")
+    solid_face = _profile_face(occ, outer)
+    hole_face = _profile_face(occ, cavity)
+    cut, _ = occ.cut([(2, solid_face)], [(2, hole_face)])
+    if eighth:
+        upper = occ.addRectangle(0, 0, 0, 1.5 * outer.rho_outer, 1.5 * outer.half_height)
+        occ.rotate([(2, upper)], 0, 0, 0, 1, 0, 0, math.pi / 2)  # into the xz-plane
+        cut, _ = occ.intersect(cut, [(2, upper)])
+    if angle:
+        occ.rotate(cut, 0, 0, 0, 0, 0, 1, angle)
+    revolved = occ.revolve(cut, 0, 0, 0, 0, 0, 1, math.pi / 2 if eighth else 2 * math.pi)
+    occ.synchronize()
+    volumes = [tag for dim, tag in revolved if dim == 3]
+    if len(volumes) != 1:
+        raise MeshingError(f"revolving the profile gave {len(volumes)} volumes, not 1")
+    samples = cavity.outline()
+    groups: dict[str, list[int]] = {"cavity": [], "outer": [], "symmetry": []}
+    for _, tag in model.getBoundary([(3, volumes[0])], oriented=False):
+        if is_symmetry_plane(model, tag, 1e-6 * scale):
+            groups["symmetry"].append(tag)
+            continue
+        pts = surface_points(model, tag)
+        rho = np.hypot(pts[:, 0], pts[:, 1])
+        d = np.hypot(samples[None, :, 0] - rho[:, None], samples[None, :, 1] - pts[:, 2:3])
+        groups["cavity" if d.min(axis=1).max() < 1e-3 * scale else "outer"].append(tag)
+    if not groups["cavity"] or not groups["outer"]:
+        raise MeshingError("could not identify the cavity and outer surfaces")
+    if eighth and len(groups["symmetry"]) < 3:
+        raise MeshingError("could not identify the three symmetry planes")
+    return tag_groups(model, volumes[0], groups)
+
+
+# -- 2. meshing and conversion ----------------------------------------------------------
+
+
+def generate(model, mesh_size: float, seed: int = 0, order: int = 1, robust: bool = False):
+    """Mesh ``model`` in 3D at the target edge length ``mesh_size`` (mm).
+
+    ``robust``: linear tetrahedra are made and optimised first, then raised to second
+    order and the curved elements untangled (gmsh's high-order optimiser): the way to a
+    valid 10-node mesh when a fillet is much smaller than the elements.
+    """
+    import gmsh
+
+    gmsh.option.setNumber("Mesh.MeshSizeMax", mesh_size)
+    gmsh.option.setNumber("Mesh.MeshSizeMin", 0.1 * mesh_size)
+    gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 0)
+    gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 1)
+    gmsh.option.setNumber("Mesh.Algorithm3D", 1)  # Delaunay
+    gmsh.option.setNumber("Mesh.RandomSeed", seed + 1)
+    gmsh.option.setNumber("Mesh.ElementOrder", 1 if robust else order)
+    gmsh.option.setNumber("Mesh.SecondOrderLinear", 0)  # mid-edge nodes on the geometry
+    model.mesh.generate(3)
+    model.mesh.optimize("")
+    if robust and order == 2:
+        model.mesh.setOrder(2)
+        model.mesh.optimize("HighOrder")
+
+
+def _triangles(model, tags: list[int], order: int) -> np.ndarray:
+    """The triangles (T, 3 order) of surfaces ``tags``, as gmsh node tags."""
+    blocks = [np.empty((0, 3 * order), dtype=np.uint64)]
+    for tag in tags:
+        types, _, nodes = model.mesh.getElements(2, tag)
+        blocks += [
+            n.reshape(-1, 3 * order)
+            for t, n in zip(types, nodes, strict=True)
+            if t == TRI_TYPE[order]
+        ]
+    return np.concatenate(blocks)
+
+
+def model_to_mesh(model, groups: dict[str, list[int]], order: int, info: dict) -> Mesh:
+    """Convert the meshed gmsh ``model`` to a :class:`Mesh`: the tetrahedra of the
+    ``silicone`` group and the triangles of the ``cavity``, ``outer`` and ``symmetry``
+    groups. Raises :class:`InvalidMeshError` if they do not make a valid solid."""
+    node_tags, coords, _ = model.mesh.getNodes()
+    (volume,) = groups["silicone"]
+    tet_types, _, tet_nodes = model.mesh.getElements(3, volume)
+    if len(tet_types) != 1 or tet_types[0] != TET_TYPE[order]:
+        raise MeshingError(f"expected tetrahedra of type {TET_TYPE[order]}, got {tet_types}")
+    triangles = {
+        name: _triangles(model, groups.get(name, []), order)
+        for name in ("cavity", "outer", "symmetry")
+    }
+    return assemble(node_tags, coords, tet_nodes[0], triangles, {**info, "order": order})
+
+
+def assemble(node_tags, coords, tet_nodes, triangles: dict[str, np.ndarray], info) -> Mesh:
+    """gmsh arrays -> :class:`Mesh`: renumber used nodes, orient tets and faces, check."""
+    per_cell = 10 if info.get("order", 1) == 2 else 4
+    tets_g = np.asarray(tet_nodes, dtype=np.int64).reshape(-1, per_cell)
+    used = np.unique(tets_g)
+    top = int(node_tags.max()) + 1
+    lookup = np.full(top, -1, dtype=np.int64)
+    lookup[node_tags.astype(np.int64)] = np.arange(len(node_tags))
+    xyz = coords.reshape(-1, 3)[lookup[used]]
+    renumber = np.full(top, -1, dtype=np.int64)
+    renumber[used] = np.arange(len(used))
+    tets = renumber[tets_g]
+    negative = tet_signed_volumes(xyz, tets[:, :4]) < 0
+    tets[negative] = tets[negative][:, TET_FLIP[per_cell]]
+
+    def faces(name: str, into_solid: bool) -> np.ndarray:
+        tri = renumber[np.asarray(triangles[name], dtype=np.int64)]
+        if not len(tri):
+            return np.empty((0, 3 if per_cell == 4 else 6), dtype=np.int64)
+        return orient_faces(xyz, tets, tri, into_solid=into_solid)
+
     try:
-        return _checked(_mesh_particle(spec, mesh_size, seed, order, symmetry, False))
-    except _InvalidMesh:
-        pass
-    try:
-        return _checked(_mesh_particle(spec, mesh_size, seed, order, symmetry, True))
-    except _InvalidMesh as exc:
-        raise MeshingError(
-            f"gmsh made an invalid mesh of {spec!r} at mesh_size = {mesh_size} mm: {exc}; "
-            "use a smaller mesh_size"
-        ) from exc
-
-
-class _InvalidMesh(Exception):
-    pass
-
-
-def _checked(mesh_or_error):
-    if isinstance(mesh_or_error, Exception):
-        raise _InvalidMesh(str(mesh_or_error))
-    mesh = mesh_or_error
+        mesh = Mesh(
+            nodes=xyz, tets=tets, cavity_faces=faces("cavity", True),
+            outer_faces=faces("outer", False), info=info,
+            symmetry_faces=faces("symmetry", False),
+        )  # fmt: skip
+        mesh.check()
+    except ValueError as exc:
+        raise InvalidMeshError(f"gmsh produced an invalid mesh: {exc}") from exc
     if mesh.order == 2:
         from .elements import reference_gradients
 
         try:
             reference_gradients(mesh.nodes, mesh.tets, 2)
         except ValueError as exc:
-            raise _InvalidMesh(str(exc)) from None
+            raise InvalidMeshError(f"gmsh produced an invalid mesh: {exc}") from None
     return mesh
 
 
-def _mesh_particle(spec, mesh_size, seed, order, symmetry, robust):
-    """Mesh a particle spec (``TypeI`` or any spec with outer/cavity profiles).
-
-    Parameters
-    ----------
-    spec : particle specification with ``outer_profile()`` and ``cavity_profile()``.
-    mesh_size : target tetrahedron edge length (mm), ``0 < mesh_size <= H/2``.
-    seed : integer >= 0 selecting an independent mesh realisation.
-    order : 1 (4-node tetrahedra) or 2 (10-node tetrahedra with curved faces).
-    symmetry : ``"full"`` or ``"eighth"``: the part x >= 0, y >= 0, z >= 0, whose
-        symmetry planes are tagged (the mirror planes of a type I particle between
-        plates moving along x). The eighth ignores the seam rotation of ``seed``.
-    """
+def check_mesh_options(spec, mesh_size: float, seed: int, order: int, symmetry: str) -> None:
+    """Raise ValueError naming the option unless a particle can be meshed this way."""
     if not (isinstance(mesh_size, (int, float)) and math.isfinite(mesh_size) and mesh_size > 0):
         raise ValueError(f"mesh_size = {mesh_size!r} mm: must be a length > 0 mm")
     limit = min(spec.thickness * 4, spec.height / 2)
@@ -177,233 +296,44 @@ def _mesh_particle(spec, mesh_size, seed, order, symmetry, robust):
         raise ValueError(f"order = {order!r}: allowed values are 1 and 2")
     if symmetry not in SYMMETRIES:
         raise ValueError(f"symmetry = {symmetry!r}: allowed values are {', '.join(SYMMETRIES)}")
-    outer, cavity = spec.outer_profile(), spec.cavity_profile()
-    eighth = symmetry == "eighth"
-    angle = 0.0 if eighth else 2 * math.pi * ((seed * GOLDEN) % 1.0)
-    scale = max(outer.rho_outer, outer.half_height)
-    tol = 1e-6 * scale
-    try:
-        with gmsh_session() as gmsh:
-            occ = gmsh.model.occ
-            gmsh.model.add("particle")
-            solid_face = _profile_face(occ, outer)
-            hole_face = _profile_face(occ, cavity)
-            cut, _ = occ.cut([(2, solid_face)], [(2, hole_face)])
-            if eighth:
-                upper = occ.addRectangle(0, 0, 0, 1.5 * outer.rho_outer, 1.5 * outer.half_height)
-                occ.rotate([(2, upper)], 0, 0, 0, 1, 0, 0, math.pi / 2)  # into the xz-plane
-                cut, _ = occ.intersect(cut, [(2, upper)])
-            if angle:
-                occ.rotate(cut, 0, 0, 0, 0, 0, 1, angle)
-            revolved = occ.revolve(cut, 0, 0, 0, 0, 0, 1, math.pi / 2 if eighth else 2 * math.pi)
-            occ.synchronize()
-            volumes = [tag for dim, tag in revolved if dim == 3]
-            if len(volumes) != 1:
-                raise MeshingError(f"revolving the profile gave {len(volumes)} volumes, not 1")
-            surfaces = [t for _, t in gmsh.model.getBoundary([(3, volumes[0])], oriented=False)]
-            samples = cavity.outline()
-            groups: dict[str, list[int]] = {"cavity": [], "outer": [], "symmetry": []}
-            for tag in surfaces:
-                lo = np.array(gmsh.model.getBoundingBox(2, tag))
-                extent = lo[3:] - lo[:3]
-                if np.any((extent < tol) & (np.abs(lo[:3]) < tol)):
-                    groups["symmetry"].append(tag)
-                    continue
-                pts = _surface_points(gmsh, tag)
-                rho = np.hypot(pts[:, 0], pts[:, 1])
-                d = np.hypot(samples[None, :, 0] - rho[:, None], samples[None, :, 1] - pts[:, 2:3])
-                groups["cavity" if d.min(axis=1).max() < 1e-3 * scale else "outer"].append(tag)
-            if not groups["cavity"] or not groups["outer"]:
-                raise MeshingError("could not identify the cavity and outer surfaces")
-            if eighth and len(groups["symmetry"]) < 3:
-                raise MeshingError("could not identify the three symmetry planes")
-            gmsh.model.addPhysicalGroup(3, volumes, name="silicone")
-            for name, tags in groups.items():
-                if tags:
-                    gmsh.model.addPhysicalGroup(2, tags, name=name)
-            gmsh.option.setNumber("Mesh.MeshSizeMax", mesh_size)
-            gmsh.option.setNumber("Mesh.MeshSizeMin", 0.1 * mesh_size)
-            gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 0)
-            gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 1)
-            gmsh.option.setNumber("Mesh.Algorithm3D", 1)  # Delaunay
-            gmsh.option.setNumber("Mesh.RandomSeed", seed + 1)
-            gmsh.option.setNumber("Mesh.ElementOrder", 1 if robust else order)
-            gmsh.option.setNumber("Mesh.SecondOrderLinear", 0)  # mid-edge nodes on the geometry
-            gmsh.model.mesh.generate(3)
-            gmsh.model.mesh.optimize("")
-            if robust and order == 2:
-                gmsh.model.mesh.setOrder(2)
-                gmsh.model.mesh.optimize("HighOrder")
-            node_tags, coords, _ = gmsh.model.mesh.getNodes()
-            tet_type, tri_type = (4, 2) if order == 1 else (11, 9)
-            tet_types, _, tet_nodes = gmsh.model.mesh.getElements(3, volumes[0])
-            if len(tet_types) != 1 or tet_types[0] != tet_type:
-                raise MeshingError(f"expected tetrahedra of type {tet_type}, got {tet_types}")
-            tri = {}
-            for name, tags in groups.items():
-                blocks = [np.empty((0, 3 * order), dtype=np.uint64)]
-                for tag in tags:
-                    types, _, nodes = gmsh.model.mesh.getElements(2, tag)
-                    blocks += [
-                        n.reshape(-1, 3 * order) for t, n in zip(types, nodes, strict=True)
-                        if t == tri_type
-                    ]  # fmt: skip
-                tri[name] = np.concatenate(blocks)
-            version = gmsh.__version__
-    except MeshingError:
-        raise
-    except Exception as exc:  # gmsh raises plain Exception with its log message
-        raise MeshingError(
-            f"gmsh failed to mesh the particle ({spec!r}, mesh_size={mesh_size} mm): {exc}"
-        ) from exc
-
-    info = {
-        "mesh_size_mm": float(mesh_size),
-        "seed": int(seed),
-        "gmsh": version,
-        "order": order,
-        "symmetry": symmetry,
-    }
-    try:
-        return _assemble(node_tags, coords, tet_nodes[0], tri["cavity"], tri["outer"], info,
-                         symmetry_tri=tri["symmetry"])  # fmt: skip
-    except ValueError as exc:  # e.g. a surface triangle that is no tetrahedron's face
-        return exc
 
 
-def _assemble(node_tags, coords, tet_nodes, cavity_tri, outer_tri, info, symmetry_tri=None) -> Mesh:
-    """gmsh arrays -> :class:`Mesh`: renumber used nodes, orient tets and faces, check."""
-    per_cell = 10 if info.get("order", 1) == 2 else 4
-    tets_g = np.asarray(tet_nodes, dtype=np.int64).reshape(-1, per_cell)
-    used = np.unique(tets_g)
-    top = int(node_tags.max()) + 1
-    lookup = np.full(top, -1, dtype=np.int64)
-    lookup[node_tags.astype(np.int64)] = np.arange(len(node_tags))
-    xyz = coords.reshape(-1, 3)[lookup[used]]
-    renumber = np.full(top, -1, dtype=np.int64)
-    renumber[used] = np.arange(len(used))
-    tets = renumber[tets_g]
-    negative = tet_signed_volumes(xyz, tets[:, :4]) < 0
-    tets[negative] = tets[negative][:, TET_FLIP[per_cell]]
+def mesh_particle(
+    spec, mesh_size: float = 1.0, seed: int = 0, order: int = 1, symmetry: str = "full"
+) -> Mesh:
+    """Mesh a particle spec (anything with ``outer_profile()`` and ``cavity_profile()``).
 
-    def faces(tri):
-        return renumber[np.asarray(tri, dtype=np.int64)]
+    Parameters
+    ----------
+    mesh_size : target tetrahedron edge length (mm), ``t/40 <= mesh_size <= min(4t, H/2)``.
+    seed : integer >= 0 selecting an independent mesh realisation.
+    order : 1 (4-node tetrahedra) or 2 (10-node tetrahedra with curved faces).
+    symmetry : ``"full"`` or ``"eighth"`` (see :func:`build_particle`).
 
-    cav = orient_faces(xyz, tets, faces(cavity_tri), into_solid=True)
-    out = orient_faces(xyz, tets, faces(outer_tri), into_solid=False)
-    sym = np.empty((0, cav.shape[1]), dtype=np.int64)
-    if symmetry_tri is not None and len(symmetry_tri):
-        sym = orient_faces(xyz, tets, faces(symmetry_tri), into_solid=False)
-    mesh = Mesh(
-        nodes=xyz, tets=tets, cavity_faces=cav, outer_faces=out, info=info, symmetry_faces=sym
-    )
-    try:
-        mesh.check()
-    except ValueError as exc:
-        raise MeshingError(f"gmsh produced an invalid mesh: {exc}") from exc
-    return mesh
-
-
-def mesh_block(side: float = 10.0, mesh_size: float = 1.0, seed: int = 0, order: int = 1) -> Mesh:
-    """A cube [0, side]^3 (mm) meshed like a particle, for material tests.
-
-    Its whole boundary is tagged ``outer``; it has no cavity.
+    If the mesh comes out invalid (a curved 10-node tetrahedron inverted on a fillet much
+    smaller than the elements, or a surface triangle gmsh's optimiser detached), it is
+    made again the careful way (:func:`generate` with ``robust=True``). Valid meshes are
+    never remeshed, so they stay as they were.
     """
-    if not (side > 0 and mesh_size > 0 and mesh_size <= side / 2):
-        raise ValueError(
-            f"block side = {side!r} mm and mesh_size = {mesh_size!r} mm: need "
-            "0 < mesh_size <= side/2"
-        )
-    try:
-        with gmsh_session() as gmsh:
-            occ = gmsh.model.occ
-            gmsh.model.add("block")
-            vol = occ.addBox(0, 0, 0, side, side, side)
-            occ.synchronize()
-            surfaces = [t for _, t in gmsh.model.getBoundary([(3, vol)], oriented=False)]
-            gmsh.option.setNumber("Mesh.MeshSizeMax", mesh_size)
-            gmsh.option.setNumber("Mesh.MeshSizeMin", 0.1 * mesh_size)
-            gmsh.option.setNumber("Mesh.Algorithm3D", 1)
-            gmsh.option.setNumber("Mesh.RandomSeed", seed + 1)
-            gmsh.option.setNumber("Mesh.ElementOrder", order)
-            gmsh.model.mesh.generate(3)
-            if order == 1:
-                gmsh.model.mesh.optimize("")
-            node_tags, coords, _ = gmsh.model.mesh.getNodes()
-            _, _, tet_nodes = gmsh.model.mesh.getElements(3, vol)
-            tri_type = 2 if order == 1 else 9
-            tris = []
-            for tag in surfaces:
-                types, _, nodes = gmsh.model.mesh.getElements(2, tag)
-                tris += [
-                    n.reshape(-1, 3 * order) for t, n in zip(types, nodes, strict=True)
-                    if t == tri_type
-                ]  # fmt: skip
-    except Exception as exc:
-        raise MeshingError(f"gmsh failed to mesh a {side} mm block: {exc}") from exc
-    return _assemble(
-        node_tags,
-        coords,
-        tet_nodes[0],
-        np.empty((0, 3 * order), dtype=np.int64),
-        np.concatenate(tris),
-        {"mesh_size_mm": float(mesh_size), "seed": int(seed), "order": order},
-    )
-
-
-def mesh_spherical_shell(inner: float, outer: float, mesh_size: float, order: int = 2) -> Mesh:
-    """The eighth x, y, z >= 0 of a spherical shell A <= |X| <= B (mm), for verification.
-
-    The inner surface is tagged ``cavity`` (so the pressure load applies to it), the outer
-    one ``outer``, the three cut planes ``symmetry``.
-    """
-    if not (0 < inner < outer and 0 < mesh_size <= outer - inner):
-        raise ValueError(
-            f"spherical shell A = {inner!r} mm, B = {outer!r} mm, mesh_size = {mesh_size!r} mm:"
-            " need 0 < A < B and 0 < mesh_size <= B - A"
-        )
-    tol = 1e-6 * outer
-    try:
-        with gmsh_session() as gmsh:
-            occ = gmsh.model.occ
-            gmsh.model.add("shell")
-            big = occ.addSphere(0, 0, 0, outer)
-            small = occ.addSphere(0, 0, 0, inner)
-            shell, _ = occ.cut([(3, big)], [(3, small)])
-            box = occ.addBox(0, 0, 0, 2 * outer, 2 * outer, 2 * outer)
-            part, _ = occ.intersect(shell, [(3, box)])
-            occ.synchronize()
-            vol = part[0][1]
-            groups: dict[str, list[int]] = {"cavity": [], "outer": [], "symmetry": []}
-            for _, tag in gmsh.model.getBoundary([(3, vol)], oriented=False):
-                lo = np.array(gmsh.model.getBoundingBox(2, tag))
-                if np.any((lo[3:] - lo[:3] < tol) & (np.abs(lo[:3]) < tol)):
-                    groups["symmetry"].append(tag)
-                else:
-                    r = float(np.linalg.norm(_surface_points(gmsh, tag), axis=1).mean())
-                    groups["cavity" if abs(r - inner) < abs(r - outer) else "outer"].append(tag)
-            gmsh.option.setNumber("Mesh.MeshSizeMax", mesh_size)
-            gmsh.option.setNumber("Mesh.MeshSizeMin", 0.1 * mesh_size)
-            gmsh.option.setNumber("Mesh.ElementOrder", order)
-            gmsh.option.setNumber("Mesh.SecondOrderLinear", 0)
-            gmsh.model.mesh.generate(3)
-            node_tags, coords, _ = gmsh.model.mesh.getNodes()
-            _, _, tet_nodes = gmsh.model.mesh.getElements(3, vol)
-            tri_type = 2 if order == 1 else 9
-            tri = {}
-            for name, tags in groups.items():
-                blocks = [np.empty((0, 3 * order), dtype=np.uint64)]
-                for tag in tags:
-                    types, _, nodes = gmsh.model.mesh.getElements(2, tag)
-                    blocks += [
-                        n.reshape(-1, 3 * order) for t, n in zip(types, nodes, strict=True)
-                        if t == tri_type
-                    ]  # fmt: skip
-                tri[name] = np.concatenate(blocks)
-    except Exception as exc:
-        raise MeshingError(f"gmsh failed to mesh a spherical shell: {exc}") from exc
-    return _assemble(
-        node_tags, coords, tet_nodes[0], tri["cavity"], tri["outer"],
-        {"mesh_size_mm": float(mesh_size), "seed": 0, "order": order, "symmetry": "eighth"},
-        symmetry_tri=tri["symmetry"],
-    )  # fmt: skip
+    check_mesh_options(spec, mesh_size, seed, order, symmetry)
+    last: InvalidMeshError | None = None
+    for robust in (False, True):
+        try:
+            with gmsh_session() as gmsh:
+                groups = build_particle(gmsh.model, spec, seed, symmetry)
+                generate(gmsh.model, mesh_size, seed, order, robust)
+                info = {"mesh_size_mm": float(mesh_size), "seed": int(seed),
+                        "gmsh": gmsh.__version__, "order": order, "symmetry": symmetry}  # fmt: skip
+                return model_to_mesh(gmsh.model, groups, order, info)
+        except InvalidMeshError as exc:
+            last = exc
+        except MeshingError:
+            raise
+        except Exception as exc:  # gmsh raises plain Exception with its log message
+            raise MeshingError(
+                f"gmsh failed to mesh the particle ({spec!r}, mesh_size={mesh_size} mm): {exc}"
+            ) from exc
+    raise MeshingError(
+        f"gmsh made an invalid mesh of {spec!r} at mesh_size = {mesh_size} mm: {last}; "
+        "use a smaller mesh_size"
+    ) from last

@@ -1,4 +1,5 @@
-"""The paper's type I figures (Figs. 4-6) from the tables of :mod:`inflatables.reproduce`.
+"""The paper's figures: type I (Figs. 4-6) from the tables of
+:mod:`inflatables.studies.type_i_paper`, type II (Figs. 7, 8) from a study's results.
 
 Conventions as in the paper: k/k0 against p in kPa (psi on the top axis), one colour per
 r/t, error bars one standard deviation (over N_r mesh realisations for the spring network,
@@ -17,7 +18,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .reproduce import R_OVER_T, SCALING_T, SECTION_KPA, SPRING_A  # noqa: E402
+from .studies.type_i_paper import R_OVER_T, SCALING_T, SECTION_KPA, SPRING_A  # noqa: E402
 from .units import PSI_IN_KPA  # noqa: E402
 
 COLORS = {rt: plt.cm.viridis(i / (len(R_OVER_T) - 0.6)) for i, rt in enumerate(R_OVER_T)}

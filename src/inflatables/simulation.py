@@ -16,12 +16,13 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from . import __version__
+from .contracts import BuiltModel, ParticleModel
 from .geometry import TypeI, TypeII
 from .mesh import Mesh
 from .meshing import mesh_particle
-from .models.continuum import ContinuumModel
 from .models.network import SpringModel
-from .protocol import Curve, Protocol, SolverOptions, run_curve
+from .protocol import Curve, Protocol, run_curve
+from .solvers import SolverOptions
 from .units import kpa_to_mpa, kpa_to_psi, mpa_to_kpa, parse_pressures
 
 #: The paper's pressures: 0 to 1 psi in 0.1 psi steps.
@@ -43,12 +44,13 @@ class SimulationResult:
     """Everything a simulation produced. Pressures in MPa inside, kPa in :meth:`table`."""
 
     particle: TypeI | TypeII
-    model: SpringModel | ContinuumModel
+    model: ParticleModel
     protocol: Protocol
     solver: SolverOptions
     mesh_size: float
     curves: tuple[Curve, ...]
     meshes: tuple[Mesh, ...] = field(repr=False)
+    built: tuple[BuiltModel, ...] = field(repr=False)
     wall_time: float
     version: str = __version__
 
@@ -99,17 +101,17 @@ class SimulationResult:
         plates and to the particle's in-plane long axis y (the paper's Fig. 4C). Empty
         for the spring network (its strains live on springs, not elements).
         """
-        if not hasattr(self.model, "material"):
-            return []
         from .analysis import plane_section
 
-        mesh, record = self.meshes[0], self.curves[0].records[-1]
-        built = self.model.build(mesh, self.particle)
+        mesh, record, built = self.meshes[0], self.curves[0].records[-1], self.built[0]
         out = []
         for state, x in (("inflated", record.inflated), ("compressed", record.compressed)):
+            strains = built.strains(x)
+            if strains.on != "elements":
+                return []
             polygons, source = plane_section(mesh.nodes, x, mesh.tets, axis=1)
             out.append({
-                "state": state, "polygons": polygons, "values": built.strains(x)[0][source],
+                "state": state, "polygons": polygons, "values": strains.values[source],
                 "pressure_kPa": float(mpa_to_kpa(record.pressure)),
                 "mirror": mesh.symmetry == "eighth",
             })  # fmt: skip
@@ -128,7 +130,7 @@ class SimulationResult:
                 "pressures": None,
                 "closures_mm": list(map(float, self.protocol.closures(self.particle.radius))),
             },
-            "solver": asdict(self.solver),
+            "solver": self.solver.describe(),
             "mesh_size_mm": self.mesh_size,
             "trials": [
                 {
@@ -146,7 +148,7 @@ class SimulationResult:
 
 def simulate(
     particle: TypeI | TypeII | None = None,
-    model: SpringModel | ContinuumModel | None = None,
+    model: ParticleModel | None = None,
     pressures: str | Sequence[float] = PAPER_PRESSURES,
     trials: int = 1,
     seed: int = 0,
@@ -163,8 +165,9 @@ def simulate(
     Parameters
     ----------
     particle : the particle (default: the paper's type I with r/t = 0).
-    model : :class:`SpringModel` (default: a = 0, paper parameters) or
-        :class:`ContinuumModel` (hyperelastic solid between frictional flat plates).
+    model : a :class:`~inflatables.contracts.ParticleModel`: :class:`SpringModel`
+        (default: a = 0, paper parameters) or
+        :class:`~inflatables.models.continuum.ContinuumModel` (hyperelastic solid).
     pressures : ``"0:1:11psi"``-style string with a unit, or numbers in kPa. A zero
         pressure is added in front if missing (k0 is measured at p = 0).
     trials : N_r, the number of independent mesh realisations (seeds seed, seed+1...).
@@ -186,21 +189,15 @@ def simulate(
     proto = Protocol(pressures=tuple(map(float, p)), **(protocol or {}))
     start = time.perf_counter()
     bar = _progress_bar(progress, trials * len(p) * (1 + len(proto.closures(particle.radius))))
-    curves, meshes = [], []
+    curves, meshes, built = [], [], []
     try:
         for trial in range(trials):
-            mesh = mesh_particle(particle, mesh_size, seed + trial, **model.mesh_options)
+            mesh = mesh_particle(particle, mesh_size, seed + trial, *model.mesh_options)
+            built.append(model.build(mesh, particle))
             curves.append(
-                run_curve(
-                    particle,
-                    model,
-                    mesh,
-                    proto,
-                    solver,
-                    progress=bar.update if bar else None,
-                    jobs=jobs,
-                )
-            )
+                run_curve(particle, model, mesh, proto, solver,
+                          progress=bar.update if bar else None, jobs=jobs, built=built[-1])
+            )  # fmt: skip
             meshes.append(mesh)
     finally:
         if bar:
@@ -213,6 +210,7 @@ def simulate(
         mesh_size=float(mesh_size),
         curves=tuple(curves),
         meshes=tuple(meshes),
+        built=tuple(built),
         wall_time=time.perf_counter() - start,
     )
     if out is not None:

@@ -1,9 +1,10 @@
-"""Studies: lists of simulation cases, cached on disk, run in parallel.
+"""Running many cases: each cached on disk, run on any executor.
 
 A :class:`Case` is one call of :func:`~inflatables.simulation.simulate` on one mesh seed:
 particle, model, pressures (kPa), mesh size, seed, protocol overrides and solver options.
-Its :meth:`Case.key` hashes every input and the package version, so a result is reused
-only by the very same case of the same version. :func:`run_study` looks each case up in
+Its :meth:`Case.key` hashes every input and :data:`RESULTS_SCHEMA`, the version of the
+results, so a result is reused only by the very same case computed by code that gives
+the same numbers (the rule for bumping it: CONTRIBUTING.md). :func:`run_study` looks each case up in
 the cache folder, runs the missing ones on an executor and stores each result as soon as
 it arrives (written to a temporary file and renamed, so a killed study leaves only whole
 results); a re-run resumes where it stopped and a finished study re-renders at once.
@@ -25,16 +26,21 @@ import os
 import time
 from collections.abc import Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from . import __version__
+from .contracts import ParticleModel
 from .geometry import TypeI, TypeII
-from .models.continuum import ContinuumModel
-from .models.network import SpringModel
-from .protocol import PressureLimitError, SolverOptions
+from .protocol import PressureLimitError
+from .solvers import SolverOptions
+
+#: The version of the results. Bump it with every change that can move a number a user
+#: sees (a default, a tolerance, a protocol detail, a solver change that lands elsewhere),
+#: and say so in CHANGELOG.md: cached cases are keyed by it, so the bump recomputes them.
+RESULTS_SCHEMA = 1
 
 
 @dataclass(frozen=True)
@@ -42,16 +48,18 @@ class Case:
     """One simulation of a study (lengths mm, pressures kPa)."""
 
     particle: TypeI | TypeII
-    model: SpringModel | ContinuumModel
+    model: ParticleModel
     pressures_kpa: tuple[float, ...]
     mesh_size: float = 1.0
     seed: int = 0
     protocol: tuple[tuple[str, object], ...] = ()  # Protocol overrides as (name, value)
     solver: SolverOptions = field(default_factory=SolverOptions)
     label: str = ""  # for tables and figures; not part of the key
+    tags: tuple[tuple[str, object], ...] = ()  # what the case stands for in a study; not keyed
 
     def inputs(self) -> dict:
-        """Every input that determines the result, as JSON-ready values."""
+        """Every input that determines the result and the results schema, as JSON-ready
+        values, and the package version that computed it (recorded, not keyed)."""
         return {
             "particle": self.particle.describe(),
             "model": self.model.describe(),
@@ -59,12 +67,19 @@ class Case:
             "mesh_size_mm": float(self.mesh_size),
             "seed": int(self.seed),
             "protocol": {k: v for k, v in self.protocol},
-            "solver": asdict(self.solver),
+            "solver": self.solver.describe(),
+            "results_schema": RESULTS_SCHEMA,
             "version": __version__,
         }
 
+    def tag(self, name: str, default: object = None) -> object:
+        return dict(self.tags).get(name, default)
+
     def key(self) -> str:
-        text = json.dumps(self.inputs(), sort_keys=True, default=_plain)
+        """Hash of the inputs and the results schema (not of the package version: a
+        release that moves no number keeps its cache)."""
+        keyed = {k: v for k, v in self.inputs().items() if k != "version"}
+        text = json.dumps(keyed, sort_keys=True, default=_plain)
         return hashlib.sha256(text.encode()).hexdigest()[:24]
 
 

@@ -49,8 +49,8 @@ def _files(paths) -> list[Path]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..cli import EXIT_BAD_INPUT
     from ..plots import plot_stiffness
+    from . import EXIT_BAD_INPUT
 
     start = time.perf_counter()
     try:

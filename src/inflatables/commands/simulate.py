@@ -12,15 +12,17 @@ from dataclasses import replace
 
 from ..geometry import GeometryError, TypeI, TypeII
 from ..io import OutputError, check_output_folder
+from ..laws import LAWS, get_law
+from ..materials import PRESETS, Material
 from ..meshing import MeshingError
+from ..models.contact import CONTACTS, FlatContact, RoughContact
 from ..models.continuum import ContinuumModel
-from ..models.hyperelastic import LAWS, PRESETS, Material
 from ..models.network import SpringModel
-from ..models.springs import CONSTRUCTIONS
-from ..protocol import PressureLimitError, SolverOptions
+from ..protocol import PressureLimitError
 from ..simulation import PAPER_PRESSURES, simulate
-from ..solvers import METHODS, ConvergenceError
-from ..units import kpa_to_psi, parse_pressures
+from ..solvers import METHODS, ConvergenceError, SolverOptions
+from ..terms.springs import CONSTRUCTIONS
+from ..units import kpa_to_mpa, kpa_to_psi, parse_pressures
 
 HELP = "simulate one particle over a range of inflation pressures"
 DEFAULT_PRESET = {"neo-hookean": "paper-neo-hookean", "yeoh": "ecoflex-0050-yeoh"}
@@ -97,17 +99,20 @@ def add_args(p: argparse.ArgumentParser) -> None:
         default=1000.0,
         help="continuum: bulk / shear modulus (default 1000)",
     )
+    g.add_argument("--contact", choices=sorted(CONTACTS), default=None,
+                   help="plates: rough (the paper's sphere lattice; default for springs) or "
+                   "flat (frictional planes; default for the continuum)")  # fmt: skip
     g.add_argument(
         "--friction",
         type=float,
         default=0.15,
-        help="continuum: plate friction mu (default 0.15; 0 frictionless, inf stick)",
+        help="flat plates: friction mu (default 0.15; 0 frictionless, inf stick)",
     )
     g.add_argument(
         "--contact-stiffness",
         type=float,
         default=100.0,
-        help="continuum: plate penalty in units of E / mesh size (default 100)",
+        help="flat plates: penalty in units of E / mesh size (default 100)",
     )
     g.add_argument(
         "--symmetry",
@@ -176,19 +181,48 @@ def particle_from_args(args: argparse.Namespace):
     )  # fmt: skip
 
 
+def contact_from_args(args: argparse.Namespace, default: str):
+    """The plates the options describe (``default``: the model's own)."""
+    name = args.contact or default
+    if name == "flat":
+        return FlatContact(friction=args.friction, contact_stiffness=args.contact_stiffness)
+    return RoughContact()
+
+
+def constants_from_args(text: str, law: str) -> tuple[float, ...]:
+    """``--constants`` in the law's units, moduli given in kPa, returned in MPa."""
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise ValueError(f"--constants {text!r}: expected numbers (moduli in kPa)") from None
+    definition = get_law(law)
+    names, units = definition.constant_names(len(values)), definition.constant_units(len(values))
+    if len(names) != len(values) or (definition.repeat and len(values) % len(units)):
+        shown = ", ".join(
+            f"{n} ({'kPa' if u == 'MPa' else u})" for n, u in zip(names, units, strict=True)
+        )
+        what = "groups of" if definition.repeat else ""
+        raise ValueError(
+            f"--constants {text}: the {law} law takes {what} {len(names)} constant(s) {shown}"
+        )
+    return tuple(
+        float(kpa_to_mpa(v)) if u == "MPa" else v for v, u in zip(values, units, strict=True)
+    )
+
+
 def model_from_args(args: argparse.Namespace):
     """The model the options describe (moduli and constants given in kPa)."""
     if args.model == "springs":
         return SpringModel(
             a=args.a, u_l=args.u_l, construction=args.springs,
-            youngs_modulus=None if args.modulus is None else args.modulus * 1e-3,
+            youngs_modulus=None if args.modulus is None else float(kpa_to_mpa(args.modulus)),
+            contact=contact_from_args(args, "rough"),
         )  # fmt: skip
     if args.constants is not None:
-        try:
-            constants = tuple(float(v) * 1e-3 for v in args.constants.split(","))
-        except ValueError:
-            raise ValueError(f"--constants {args.constants!r}: expected numbers in kPa") from None
-        material = Material(args.model, constants, kappa_ratio=args.kappa_ratio)
+        material = Material(
+            args.model, constants_from_args(args.constants, args.model),
+            kappa_ratio=args.kappa_ratio,
+        )  # fmt: skip
     else:
         preset = args.material or DEFAULT_PRESET.get(args.model)
         if preset is None:
@@ -197,9 +231,8 @@ def model_from_args(args: argparse.Namespace):
         if material.law != args.model:
             raise ValueError(f"--material {preset} is a {material.law} law, not {args.model}")
     return ContinuumModel(
-        material=material, friction=args.friction, contact_stiffness=args.contact_stiffness,
-        symmetry=args.symmetry,
-    )  # fmt: skip
+        material=material, contact=contact_from_args(args, "flat"), symmetry=args.symmetry
+    )
 
 
 def _fail(message: str, code: int) -> int:
@@ -210,26 +243,14 @@ def _fail(message: str, code: int) -> int:
 def _describe(result, args) -> None:
     spec, model = result.particle, result.model
     curve = result.curves[0]
-    summary, counts = curve.model_summary, curve.mesh_counts
-    softening = f", a = {model.a:g}" if hasattr(model, "a") else ""
+    counts = curve.mesh_counts
     pillar = f", Ra = {spec.pillar_radius:g} mm" if spec.kind == "II" else ""
     print(f"type {spec.kind} particle: H = {spec.height:g} mm, R = {spec.radius:g} mm, "
           f"t = {spec.thickness:g} mm, r = {spec.fillet_radius:g} mm{pillar}; "
-          f"{model.name}{softening}; {len(result.curves)} trial(s)")  # fmt: skip
+          f"{model.label()}; {len(result.curves)} trial(s)")  # fmt: skip
     print(f"mesh (seed {args.seed}): {counts['nodes']} nodes, {counts['tetrahedra']} "
           f"tetrahedra, {counts['cavity_triangles']} cavity triangles")  # fmt: skip
-    if "springs" in summary:
-        print(f"network: {summary['springs']} springs ({args.springs}), u_l = "
-              f"{summary['u_l_Nmm']:.4g} N mm, effective Young's modulus "
-              f"{summary['effective_modulus_kPa']:.1f} kPa (n_s u_l / 6 = "
-              f"{summary['affine_modulus_kPa']:.1f} kPa times the non-affine relaxation "
-              f"{summary['block_relaxation']:.3f} measured on a block)")  # fmt: skip
-    else:
-        constants = ", ".join(f"{c * 1e3:g}" for c in summary["constants_MPa"])
-        print(f"continuum: {summary['law']}, constants {constants} kPa, E = "
-              f"{summary['youngs_modulus_kPa']:.1f} kPa, K/mu = {args.kappa_ratio:g}, "
-              f"friction {summary['friction']:g}, {summary['symmetry']} model, "
-              f"{summary['dofs']} DOFs")  # fmt: skip
+    print(curve.model_line)
     t = result.table()
     print(f"{'p (kPa)':>9} {'p (psi)':>8} {'k (N/mm)':>10} {'k/k0':>7} {'R (mm)':>8} "
           f"{'H (mm)':>8} {'V (mm^3)':>9} {'top1%':>7}")  # fmt: skip
@@ -241,7 +262,7 @@ def _describe(result, args) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..cli import EXIT_BAD_INPUT, EXIT_FAILED
+    from . import EXIT_BAD_INPUT, EXIT_FAILED
 
     try:
         spec = particle_from_args(args)
@@ -269,7 +290,7 @@ def run(args: argparse.Namespace) -> int:
         return _fail(f"{exc}; no results were written", EXIT_FAILED)
     if not args.quiet:
         _describe(result, args)
-        sections = ", strain_section*.png" if isinstance(model, ContinuumModel) else ""
+        sections = ", strain_section*.png" if result.strain_sections() else ""
         print(f"wrote {out}/ (results.csv, force_displacement.csv, inputs.json, "
               f"k_over_k0.png{sections}{', vtu/' if not args.no_vtu else ''}) in "
               f"{result.wall_time:.1f} s")  # fmt: skip

@@ -1,16 +1,13 @@
-"""Run a named study (a list of simulation cases), cached, in parallel, and tabulate it.
+"""Run a named study (a list of simulation cases), cached, in parallel, and report it.
 
-Each case's result is cached under a key of all its inputs and the package version
+Each case's result is cached under a key of all its inputs and the results schema
 (default cache: DIR.cache beside the output folder), so an interrupted study resumes and
-a finished one re-renders at once. Writes DIR/results.csv (one row per case and
-pressure), DIR/summary.csv (per case: the sign of dk/dp at the first pressure, k/k0 and
-R/R0 at the highest pressure held), DIR/failed.csv (cases that gave no result, with the
-reason: they are never tabulated), DIR/k_over_k0.png and DIR/radius.png, and
-DIR/report.html (self-contained: the tables, the wall time of each case and, for
-type-ii-paper, the paper's Figs. 7 and 8 as fig7_k_over_k0.png/.svg and
-fig8_radius.png/.svg). With --experiments PATH (the root of the authors' data
-repository) the measured type II curves are drawn too. The exit code is 3 if any case
-failed.
+a finished one re-renders at once. Every study writes DIR/cases.csv (inputs, wall time,
+computed or cached), DIR/failed.csv (cases that gave no result, with the reason: they are
+never tabulated), DIR/report.html (self-contained: tables and figures) and
+DIR/inputs.json, plus its own tables and figures. With --experiments PATH (the root of
+the authors' data repository) the measurements are drawn and compared. The exit code is
+3 if any case failed.
 """
 
 from __future__ import annotations
@@ -20,159 +17,134 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
-
 from .. import __version__
+from ..experiments import DataError
 from ..io import OutputError, check_output_folder, staged_folder, write_marker, write_table
-from ..studies import STUDIES
-from .cases import add_run_args, report_failures, run_cases
+from ..studies import STUDIES, Study, StudyRun
+from . import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK
 
 HELP = "run a named study of many cases (cached, parallel): " + ", ".join(STUDIES)
 
 
-def add_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("name", choices=sorted(STUDIES), help="the study")
-    p.add_argument("--quick", action="store_true", help="coarse mesh, three pressures")
+def add_run_args(p: argparse.ArgumentParser) -> None:
+    """The options of every study: --quick, --experiments, --trials, --jobs, --cache,
+    --retry-failed, --out, --quiet."""
+    p.add_argument("--quick", action="store_true", help="the study's reduced variant")
     p.add_argument(
         "--experiments",
         metavar="PATH",
         default=None,
-        help="root of the authors' data repository (type II curves in the figures)",
+        help="root of the authors' data repository (holds 'Experimental data/')",
     )
+    p.add_argument("--trials", type=int, default=None,
+                   help="N_r mesh realisations, for studies that have them")  # fmt: skip
+    p.add_argument("--jobs", type=int, default=1, help="cases run in parallel (default 1)")
+    p.add_argument("--cache", default=None, help="cache folder (default: OUT.cache)")
+    p.add_argument(
+        "--retry-failed",
+        action="store_true",
+        help="recompute the cases cached as failures (the results stay cached)",
+    )
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--quiet", action="store_true", help="no progress bar or table")
+
+
+def add_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("name", choices=sorted(STUDIES), help="the study")
     add_run_args(p)
 
 
-def run(args: argparse.Namespace) -> int:
-    from ..cli import EXIT_BAD_INPUT, EXIT_FAILED
-    from ..experiments import DataError
-    from ..plots import plot_study
+def command_line(name: str, args: argparse.Namespace) -> str:
+    """The command that reproduces this run."""
+    words = [f"inflatables study {name}", "--quick" if args.quick else "",
+             f"--experiments {args.experiments}" if args.experiments else "",
+             f"--jobs {args.jobs}", f"--trials {args.trials}" if args.trials else ""]  # fmt: skip
+    return " ".join(w for w in words if w)
+
+
+def run_named(study: Study, args: argparse.Namespace, prog: str) -> int:
+    """Run ``study`` with the options of :func:`add_run_args`; the exit code."""
+    from ..study import in_cache, run_study
 
     start = time.perf_counter()
     try:
         if args.jobs < 1:
             raise ValueError(f"--jobs {args.jobs}: must be >= 1")
+        if args.trials is not None and (args.trials < 1 or not study.has_trials):
+            raise ValueError(
+                f"--trials {args.trials}: "
+                + ("must be >= 1" if study.has_trials else f"the study {study.name} has no trials")
+            )
         out = check_output_folder(args.out)
-        measured = _measured(args.experiments) if args.experiments else None
+        measured = study.measurements(Path(args.experiments)) if args.experiments else None
+        cases = study.cases(args.quick, args.trials)
     except (ValueError, OutputError, DataError) as exc:
-        print(f"inflatables study: error: {exc}", file=sys.stderr)
+        print(f"{prog}: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    cases = STUDIES[args.name](quick=args.quick)
-    ran = run_cases("inflatables study", cases, args, out)
-    if ran is None:
+    cache = Path(args.cache) if args.cache else out.with_name(out.name + ".cache")
+    cached = in_cache(cases, cache, args.retry_failed)
+    try:
+        results = run_study(cases, cache, jobs=args.jobs, progress=not args.quiet,
+                            retry_failed=args.retry_failed)  # fmt: skip
+    except Exception as exc:  # an unexpected error: report it, keep the finished cases
+        print(f"{prog}: error: {exc}; finished cases are cached in {cache}", file=sys.stderr)
         return EXIT_FAILED
-    results, cached, cache = ran
     failed = [r for r in results if "failed" in r]
-    results = [r for r in results if "failed" not in r]
-    rows, summary = _tables(results)
     with staged_folder(out) as tmp:
-        write_table(tmp / "results.csv", rows)
-        write_table(tmp / "summary.csv", summary)
-        write_table(tmp / "failed.csv", {"case": [r["label"] for r in failed],
-                                         "error": [r["failed"] for r in failed]})  # fmt: skip
-        plot_study(results, tmp / "k_over_k0.png", "k_over_k0", "k / k0")
-        plot_study(results, tmp / "radius.png", "radius_ratio", "R(p) / R")
-        _report(tmp, args, results, failed, summary, cached, cache, measured, start)
-        write_marker(tmp, {"tool": "inflatables", "version": __version__, "command": "study",
-                           "study": args.name, "quick": args.quick, "cache": str(cache),
-                           "cases": [r["inputs"] for r in results],
-                           "case_wall_time_s": [r["wall_time_s"] for r in results],
-                           "wall_time_s": time.perf_counter() - start})  # fmt: skip
+        run = StudyRun(tmp, cases, results, cached, measured, args.quick, args.trials)
+        report = study.write(run)
+        _write_common(tmp, study, args, run, report, cache, start)
     if not args.quiet:
-        print(f"{'case':14s} {'dk/dp':>6s} {'p_max kPa':>9s} {'k/k0':>7s} {'R/R0':>7s}")
-        for i, label in enumerate(summary["case"]):
-            k, radius = summary["k_over_k0_at_p_max"][i], summary["R_over_R0_at_p_max"][i]
-            print(f"{label:14s} {summary['sign_dk_dp'][i]:>6s} {summary['p_max_kPa'][i]:9.3f} "
-                  f"{k:7.3f} {radius:7.3f}")  # fmt: skip
-        print(f"wrote {out}/ (report.html, results.csv, summary.csv, failed.csv, figures) "
-              f"in {time.perf_counter() - start:.1f} s")  # fmt: skip
+        if report.printed:
+            print(report.printed)
+        print(
+            f"wrote {out}/report.html ({len(cases)} cases: {sum(cached)} from the cache, "
+            f"{len(cases) - sum(cached)} computed) in {time.perf_counter() - start:.1f} s"
+        )
     if failed:
-        report_failures("inflatables study", failed, len(cases), "failed.csv")
+        print(f"{prog}: {len(failed)} of {len(cases)} cases gave no result (listed in "
+              "failed.csv and the report):", file=sys.stderr)  # fmt: skip
+        for r in failed:
+            print(f"  {r['label']}: {r['failed'][:300]}", file=sys.stderr)
         return EXIT_FAILED
-    return 0
+    return EXIT_OK
 
 
-def _measured(path):
-    """The measured type II curves by label; the label key must agree with the study's."""
-    from ..experiments import DataError, load_type_ii
-    from ..studies import TYPE_II_LABELS
-
-    key, curves = load_type_ii(Path(path))
-    for label, k in key.items():
-        ours = TYPE_II_LABELS.get(label)
-        if ours and not np.allclose(ours[:4], (k.r_over_t, k.Ra_over_t, k.R_over_t, k.h_over_t),
-                                    rtol=1e-3):  # fmt: skip
-            raise DataError(f"{path}: label {label} has ratios {k} in the data, {ours[:4]} here")
-    return curves
-
-
-def _report(tmp, args, results, failed, summary, cached, cache, measured, start):
-    from ..paper_figures import fig_type_ii
+def _write_common(tmp: Path, study: Study, args, run: StudyRun, report, cache: Path,
+                  start: float) -> None:  # fmt: skip
     from ..report import Section, write_report
+    from ..studies import case_rows
 
-    figures = []
-    if args.name == "type-ii-paper":
-        figures = [
-            (fig_type_ii(results, measured, "k_over_k0", tmp / "fig7_k_over_k0"),
-             "k/k0 vs p, grouped as the paper's Fig. 7."),
-            (fig_type_ii(results, measured, "radius_ratio", tmp / "fig8_radius"),
-             "R(p)/R vs p (outer radius), grouped as the paper's Fig. 8 (Appendix A)."),
-        ]  # fmt: skip
-    cases = {
-        "case": [r["label"] for r in results + failed],
-        "result": ["ok"] * len(results) + ["failed: " + r["failed"][:200] for r in failed],
-        "wall_time_s": [r["wall_time_s"] for r in results + failed],
-        "mesh_size_mm": [r["inputs"]["mesh_size_mm"] for r in results + failed],
-        "limit": [(r.get("limit") or {}).get("message", "")[:200] for r in results]
-        + [""] * len(failed),
-    }
+    cases_table = case_rows(run.cases, run.results, run.cached)
+    write_table(tmp / "cases.csv", cases_table)
+    failed = [r for r in run.results if "failed" in r]
+    failures = {"case": [r["label"] for r in failed], "error": [r["failed"] for r in failed]}
+    write_table(tmp / "failed.csv", failures)
+    wall = time.perf_counter() - start
     provenance = {
         "tool": f"inflatables {__version__}",
-        "command": f"inflatables study {args.name}" + (" --quick" if args.quick else "")
-        + (f" --experiments {args.experiments}" if args.experiments else "")
-        + f" --jobs {args.jobs}",
-        "cases": f"{len(cached)} ({sum(cached)} from the cache {cache}, "
-                 f"{len(cached) - sum(cached)} computed, {len(failed)} without a result)",
-        "wall time of this run": f"{time.perf_counter() - start:.1f} s",
-        "experiments": args.experiments or "not given",
-    }  # fmt: skip
-    sections = [
-        Section("Summary", "Per case: the sign of dk/dp at the first pressure above 0, and "
-                "k/k0 and R/R0 at the highest pressure held (a particle that balloons earlier "
-                "keeps the pressures it holds: 'limit').", tables=[("summary.csv", summary)]),
-        Section("Figures", figures=figures or [(tmp / "k_over_k0.png", "k/k0 vs p."),
-                                               (tmp / "radius.png", "R(p)/R vs p.")]),
-        Section("Cases", "Wall time of each case (one process each).",
-                tables=[("cases", cases)]),
+        "command": command_line(study.name, args),
+        "cases": f"{len(run.results)} ({sum(run.cached)} from the cache {cache}, "
+        f"{len(run.results) - sum(run.cached)} computed, {len(failed)} without a result)",
+        "wall time of this run": f"{wall:.1f} s",
+        "sum of the case wall times": f"{sum(r['wall_time_s'] for r in run.results):.1f} s",
+        "experiments": args.experiments or "not given (no measurements to compare with)",
+    }
+    sections = ([Section("Cases without a result", tables=[("failed.csv", failures)])]
+                if failed else [])  # fmt: skip
+    sections += report.sections + [
+        Section("Cases", "Inputs, wall time (one process each) and whether each case was "
+                "computed in this run or read from the cache.", tables=[("cases.csv", cases_table)])
     ]  # fmt: skip
-    write_report(tmp / "report.html", f"Study {args.name}", provenance, sections)
+    write_report(tmp / "report.html", study.title, provenance, sections)
+    write_marker(tmp, {
+        "tool": "inflatables", "version": __version__, "command": "study", "study": study.name,
+        "quick": args.quick, "trials": args.trials, "experiments": args.experiments,
+        "cache": str(cache), "cases": [r["inputs"] for r in run.results],
+        "case_wall_time_s": [r["wall_time_s"] for r in run.results], "cached": run.cached,
+        "wall_time_s": wall,
+    })  # fmt: skip
 
 
-def _tables(results):
-    rows = {k: [] for k in ("case", "pressure_kPa", "k_N_per_mm", "k_over_k0", "radius_mm",
-                            "R_over_R0", "height_mm", "top1_strain_by_volume")}  # fmt: skip
-    summary = {k: [] for k in ("case", "sign_dk_dp", "p_max_kPa", "k0_N_per_mm",
-                               "k_over_k0_at_p_max", "R_over_R0_at_p_max", "limit",
-                               "wall_time_s")}  # fmt: skip
-    for r in results:
-        t = r["table"]
-        radius = np.asarray(t["radius_mm"])
-        r["table"]["radius_ratio"] = list(radius / radius[0])
-        for i, p in enumerate(t["pressure_kPa"]):
-            rows["case"].append(r["label"])
-            rows["pressure_kPa"].append(p)
-            rows["k_N_per_mm"].append(t["k_N_per_mm"][i])
-            rows["k_over_k0"].append(t["k_over_k0"][i])
-            rows["radius_mm"].append(t["radius_mm"][i])
-            rows["R_over_R0"].append(radius[i] / radius[0])
-            rows["height_mm"].append(t["height_mm"][i])
-            rows["top1_strain_by_volume"].append(t["top1_strain_by_volume"][i])
-        ratio = t["k_over_k0"]
-        summary["case"].append(r["label"])
-        summary["sign_dk_dp"].append("+" if len(ratio) > 1 and ratio[1] > 1 else "-")
-        summary["p_max_kPa"].append(t["pressure_kPa"][-1])
-        summary["k0_N_per_mm"].append(t["k_N_per_mm"][0])
-        summary["k_over_k0_at_p_max"].append(ratio[-1])
-        summary["R_over_R0_at_p_max"].append(radius[-1] / radius[0])
-        summary["limit"].append("limit point" if r.get("limit") else "")
-        summary["wall_time_s"].append(r["wall_time_s"])
-    return rows, summary
+def run(args: argparse.Namespace) -> int:
+    return run_named(STUDIES[args.name], args, "inflatables study")

@@ -1,19 +1,21 @@
-"""The paper's continuum model: a nearly incompressible hyperelastic solid between flat,
-frictional plates (the ABAQUS model of Sec. II C), in the same interface as the springs.
+"""The paper's continuum model: a nearly incompressible hyperelastic solid between plates
+(the ABAQUS model of Sec. II C: flat, frictional plates by default).
 
-:class:`ContinuumModel` is a plain spec; :meth:`ContinuumModel.build` turns it into
-energy terms for one mesh. By default the mesh is the eighth x, y, z >= 0 of the particle
-(the load case has the three mirror planes x = 0, y = 0, z = 0 when the plates move along
-x), with 10-node tetrahedra; the DOFs normal to each symmetry plane are held, the force on
-the plate is four times the eighth's and the cavity volume eight times.
+:class:`ContinuumModel` is a plain spec; :meth:`ContinuumModel.build` turns it into a
+:class:`BuiltContinuumModel` on one mesh. By default the mesh is the eighth x, y, z >= 0
+of the particle (the load case has the three mirror planes x = 0, y = 0, z = 0 when the
+plates move along x), with 10-node tetrahedra; the DOFs normal to each symmetry plane are
+held, the force on the plate is four times the eighth's and the cavity volume eight times.
 
-Parameters: the material (:class:`~inflatables.models.hyperelastic.Material`, default
-the literature Yeoh fit of Ecoflex 00-50, ``PRESETS["ecoflex-0050-yeoh"]``, with
-K = 1000 mu: with the default same-radius cavity corner it is the reading that best
-reproduces the measured k(p), README "Which reading of the paper"; the paper's
-neo-Hookean C10 = 0.03 MPa is ``PRESETS["paper-neo-hookean"]``), the friction coefficient mu
-(paper 0.15; 0: frictionless, inf: sticking), and the contact penalty stiffness
-k_n = ``contact_stiffness`` * E / h (E the small-strain Young's modulus, h the mesh size).
+Parameters: the material (:class:`~inflatables.materials.Material`, default the
+literature Yeoh fit of Ecoflex 00-50, ``PRESETS["ecoflex-0050-yeoh"]``, with K = 1000 mu:
+with the default same-radius cavity corner it is the reading that best reproduces the
+measured k(p), docs/readings.md; the paper's neo-Hookean C10 = 0.03 MPa is
+``PRESETS["paper-neo-hookean"]``) and the contact model
+(:class:`~inflatables.models.contact.FlatContact`: Coulomb friction mu, paper 0.15, and
+the penalty stiffness k_n = ``contact_stiffness`` * E / h, E the small-strain Young's
+modulus, h the mesh size; or the paper's rough plates,
+:class:`~inflatables.models.contact.RoughContact`).
 """
 
 from __future__ import annotations
@@ -22,10 +24,13 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from ..analysis import particle_size
+from ..analysis import particle_size, principal_stretches
+from ..contracts import ContactScales, ContactTerm, MeshOptions, StateFields, Strains
+from ..materials import PRESETS, Material
 from ..mesh import Mesh
-from .flat_plates import FlatPlates, flat_plates
-from .hyperelastic import PRESETS, Hyperelastic, Material, hyperelastic
+from ..terms.hyperelastic import Hyperelastic, hyperelastic
+from ..units import mpa_to_kpa
+from .contact import FlatContact, RoughContact, equivalent_spring_energy
 
 
 @dataclass(frozen=True)
@@ -33,18 +38,11 @@ class ContinuumModel:
     """Continuum model parameters (see the module docstring)."""
 
     material: Material = field(default_factory=lambda: PRESETS["ecoflex-0050-yeoh"])
-    friction: float = 0.15
-    contact_stiffness: float = 100.0
+    contact: RoughContact | FlatContact = FlatContact()
     symmetry: str = "eighth"
     order: int = 2
 
     def __post_init__(self) -> None:
-        if not (self.friction >= 0):
-            raise ValueError(f"friction = {self.friction!r}: mu must be >= 0 (inf: sticking)")
-        if not (np.isfinite(self.contact_stiffness) and self.contact_stiffness > 0):
-            raise ValueError(
-                f"contact_stiffness = {self.contact_stiffness!r}: must be > 0 (units of E/h)"
-            )
         if self.symmetry not in ("eighth", "full"):
             raise ValueError(f"symmetry = {self.symmetry!r}: allowed values are eighth, full")
         if self.order not in (1, 2):
@@ -58,29 +56,40 @@ class ContinuumModel:
         return self.material.law
 
     @property
-    def mesh_options(self) -> dict:
-        return {"order": self.order, "symmetry": self.symmetry}
+    def mesh_options(self) -> MeshOptions:
+        return MeshOptions(order=self.order, symmetry=self.symmetry)
+
+    def label(self) -> str:
+        return self.name
 
     def describe(self) -> dict:
-        return {"model": self.name, **asdict(self)}
+        return {"model": self.name, "material": asdict(self.material),
+                "contact": self.contact.describe(), "symmetry": self.symmetry,
+                "order": self.order}  # fmt: skip
 
-    def build(self, mesh: Mesh, spec) -> BuiltContinuumModel:
+    def build(self, mesh: Mesh, particle) -> BuiltContinuumModel:
         if mesh.symmetry != self.symmetry or mesh.order != self.order:
             raise ValueError(
                 f"the continuum model needs a mesh with symmetry={self.symmetry!r}, "
                 f"order={self.order}; got symmetry={mesh.symmetry!r}, order={mesh.order}"
             )
         h = float(mesh.info.get("mesh_size_mm", mesh.mean_edge_length()))
-        k_n = self.contact_stiffness * self.material.youngs_modulus / h
         eighth = self.symmetry == "eighth"
-        plates = flat_plates(mesh, k_n, mu=self.friction, mirrored=eighth)
+        youngs = self.material.youngs_modulus
+        scales = ContactScales(
+            youngs_modulus=youngs,
+            energy_scale=equivalent_spring_energy(mesh, youngs),
+            mesh_size=h,
+            mean_rest_length=mesh.mean_edge_length(),
+            mirrored=eighth,
+        )
         fixed = np.zeros(mesh.nodes.shape, dtype=bool)
         if eighth:
             tol = 1e-9 * float(np.abs(mesh.nodes).max())
             fixed |= np.abs(mesh.nodes) < tol  # x = 0 holds u_x, y = 0 holds u_y, ...
         return BuiltContinuumModel(
             elastic=hyperelastic(mesh, self.material),
-            plates=plates,
+            contact=self.contact.build(mesh, particle, scales),
             mesh=mesh,
             fixed=fixed if eighth else None,
             force_factor=4.0 if eighth else 1.0,
@@ -94,15 +103,12 @@ class BuiltContinuumModel:
     """The continuum model's terms on one mesh."""
 
     elastic: Hyperelastic
-    plates: FlatPlates
+    contact: ContactTerm
     mesh: Mesh
     fixed: np.ndarray | None
     force_factor: float
     volume_factor: float
     mesh_size: float
-
-    #: Flat plates: a compression step may start from a linear predictor.
-    predict_compression = True
 
     @property
     def align(self) -> bool:
@@ -121,26 +127,45 @@ class BuiltContinuumModel:
         outer = x[self.mesh.outer_nodes]
         return float(np.hypot(outer[:, 0], outer[:, 1]).max()), float(2 * outer[:, 2].max())
 
-    def strains(self, x: np.ndarray):
+    def strains(self, x: np.ndarray) -> Strains:
         """Element means of the maximum principal nominal strain <lambda_1> - 1 (M,),
-        each element counted once (as an FE code lists them), and element volumes."""
-        from ..analysis import principal_stretches
-
+        each element counted once (as an FE code lists them), with element volumes."""
         lam = principal_stretches(x, self.elastic.cells, self.elastic.dn)[..., 0]  # (M, Q)
         w = self.elastic.wq
-        return (lam * w).sum(axis=1) / w.sum(axis=1) - 1.0, None, self.elastic.volumes
+        values = (lam * w).sum(axis=1) / w.sum(axis=1) - 1.0
+        return Strains(values, None, self.elastic.volumes, "elements")
+
+    def fields(self, x: np.ndarray) -> StateFields:
+        """The maximum principal strain of each element (mean over its quadrature points)."""
+        lam = principal_stretches(x, self.elastic.cells, self.elastic.dn)
+        return StateFields({}, {"max_principal_strain": lam[..., 0].mean(axis=1) - 1})
 
     def summary(self) -> dict:
         m = self.elastic.material
         return {
             "law": m.law,
-            "constants_MPa": list(m.constants),
-            "shear_modulus_kPa": m.shear_modulus * 1e3,
-            "bulk_modulus_kPa": m.bulk_modulus * 1e3,
-            "youngs_modulus_kPa": m.youngs_modulus * 1e3,
-            "contact_stiffness_MPa_per_mm": self.plates.normal_stiffness,
-            "friction": self.plates.mu,
+            "constants": list(m.constants),
+            "constant_units": list(m.definition.constant_units(len(m.constants))),
+            "shear_modulus_kPa": float(mpa_to_kpa(m.shear_modulus)),
+            "bulk_modulus_kPa": float(mpa_to_kpa(m.bulk_modulus)),
+            "youngs_modulus_kPa": float(mpa_to_kpa(m.youngs_modulus)),
+            **self.contact.summary(),
             "symmetry": self.mesh.symmetry,
             "order": self.mesh.order,
             "dofs": int(self.mesh.nodes.size - (0 if self.fixed is None else self.fixed.sum())),
         }
+
+    def summary_line(self) -> str:
+        m = self.elastic.material
+        law = m.definition
+        names, units = law.constant_names(len(m.constants)), law.constant_units(len(m.constants))
+        constants = ", ".join(
+            f"{n} = {float(mpa_to_kpa(c)):g} kPa" if u == "MPa" else f"{n} = {c:g}"
+            for n, c, u in zip(names, m.constants, units, strict=True)
+        )
+        s = self.summary()
+        return (
+            f"continuum: {m.law}, {constants}, E = {s['youngs_modulus_kPa']:.1f} kPa, "
+            f"K/mu = {m.kappa_ratio:g}, {self.contact.summary_line()}, {s['symmetry']} model, "
+            f"{s['dofs']} DOFs"
+        )

@@ -46,10 +46,19 @@ class FlatPlates:
     anchors: np.ndarray | None = None  # (F, Q, 2)
     lag_pressure: np.ndarray | None = None  # (F, Q) lagged normal pressure, MPa
 
+    #: Smooth in the closure: a closure step may start from a linear predictor.
+    smooth = True
+
     @property
     def lagged(self) -> bool:
         """Whether the energy depends on the lagged normal pressure (friction is on)."""
         return self.mu > 0
+
+    def summary(self) -> dict:
+        return {"contact_stiffness_MPa_per_mm": self.normal_stiffness, "friction": self.mu}
+
+    def summary_line(self) -> str:
+        return f"flat plates (k_n = {self.normal_stiffness:.4g} MPa/mm, friction {self.mu:g})"
 
     # -- state changes ---------------------------------------------------------------------
     def moved(self, left: float | None, right: float) -> FlatPlates:

@@ -1,28 +1,31 @@
-"""Named studies: the paper's sets of particles as lists of
-:class:`~inflatables.study.Case`.
+"""The study ``type-ii-paper``: the paper's type II particles (Figs. 7 and 8).
 
-``type-ii-paper``: the type II particles of the authors' label key (label: r/t, Ra/t,
-R/t, H/t; from ``particle_label-key.txt`` of their data repository, as quoted in issue
-5), each with the continuum model (the default reading: Ecoflex 00-50 Yeoh) and the
+The type II particles of the authors' label key (label: r/t, Ra/t, R/t, H/t; from
+``particle_label-key.txt`` of their data repository), each with the continuum model
+(the default reading: Ecoflex 00-50 Yeoh) and the
 spring network (a = 0, u_l calibrated to the same small-strain modulus, 87 kPa). The
 unscaled particles have R = 20 mm and H = 10 mm, so t = 20 mm / (R/t); N, O and P are A
 scaled by 1.25, 1.5 and 2. Pressures 0 to 2.75 psi (the measurements reach 0.7 to 2.75
 psi) in 0.25 psi steps; a particle that balloons earlier keeps the pressures it holds.
 The mesh size is ``FULL_MESH_MM`` = 2 mm times the scale (one 10-node element through the
-2 mm walls of A-G; issue 5's benchmark compares A at 1.5 mm), so every label costs about
-one type I curve at 1 mm. ``quick`` uses the same mesh and 0, 0.25, 0.5 psi.
+2 mm walls of A-G; ``benchmarks/type_ii_convergence.py`` compares A at 1.5 mm), so every
+label costs about one type I curve at 1 mm. ``quick`` uses the same mesh and 0, 0.25,
+0.5 psi. The report draws Figs. 7 and 8 and, with ``--experiments``, the measured curves.
 """
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
-from .geometry import TypeII
-from .models.continuum import ContinuumModel
-from .models.network import SpringModel
-from .protocol import SolverOptions
-from .study import Case
-from .units import psi_to_kpa
+from ..geometry import TypeII
+from ..models.continuum import ContinuumModel
+from ..models.network import SpringModel
+from ..solvers import SolverOptions
+from ..study import Case
+from ..units import psi_to_kpa
+from . import Study, StudyReport, StudyRun, add_radius_ratio, register, write_summary
 
 #: Mesh size (mm) of the unscaled particles in ``type-ii-paper``.
 FULL_MESH_MM = 2.0
@@ -73,4 +76,36 @@ def type_ii_paper(quick: bool = False) -> list[Case]:
     ]  # fmt: skip
 
 
-STUDIES = {"type-ii-paper": type_ii_paper}
+def measurements(path: Path) -> dict:
+    """The measured type II curves by label; the data's label key must agree with ours."""
+    from ..experiments import DataError, load_type_ii
+
+    key, curves = load_type_ii(Path(path))
+    for label, k in key.items():
+        ours = TYPE_II_LABELS.get(label)
+        if ours and not np.allclose(ours[:4], (k.r_over_t, k.Ra_over_t, k.R_over_t, k.h_over_t),
+                                    rtol=1e-3):  # fmt: skip
+            raise DataError(f"{path}: label {label} has ratios {k} in the data, {ours[:4]} here")
+    return curves
+
+
+def write(run: StudyRun) -> StudyReport:
+    """The summary tables, and Figs. 7 and 8 (with the measured curves where given)."""
+    from ..paper_figures import fig_type_ii
+
+    results = add_radius_ratio([r for _, r in run.ok])
+    figures = [
+        (fig_type_ii(results, run.measured, "k_over_k0", run.folder / "fig7_k_over_k0"),
+         "k/k0 vs p, grouped as the paper's Fig. 7."),
+        (fig_type_ii(results, run.measured, "radius_ratio", run.folder / "fig8_radius"),
+         "R(p)/R vs p (outer radius), grouped as the paper's Fig. 8 (Appendix A)."),
+    ]  # fmt: skip
+    return write_summary(run, figures)
+
+
+register(Study(
+    "type-ii-paper", "Study type-ii-paper", lambda quick, trials: type_ii_paper(quick),
+    write=write, measurements=measurements,
+    description="the 13 labelled type II particles with the continuum model and the spring "
+    "network (Figs. 7 and 8)",
+))  # fmt: skip

@@ -11,7 +11,13 @@ Theta(1 - r/d_s), purely repulsive):
 Neighbour search is a cell list on the lattice itself: a node can only overlap the
 four lattice sites of the cell its (y, z) falls in, and only nodes within d_s of a
 plate in x are examined, so the cost is linear in the number of nodes near a plate.
-Positions in mm, energies in N*mm, forces in N.
+
+On a model cut by the symmetry planes (an eighth, x, y, z >= 0) only the right plate is
+simulated (``mirrored``) and each node's pair energies are weighted by its share of the
+whole particle (``node_weights``: 1/2 on one plane, 1/4 on two), so the eighth's energy
+is an eighth of the whole particle's and its plate force a quarter of the whole plate's.
+The lattice is symmetric about y = 0 and z = 0 (offset 0 or half a spacing). Positions
+in mm, energies in N*mm, forces in N.
 """
 
 from __future__ import annotations
@@ -39,6 +45,8 @@ class RoughPlates:
         z = 0 when the offset is 0 or half a spacing.
     half_extent : (Y, Z) half sizes of the plates (mm): sites with |y| > Y or |z| > Z
         do not exist.
+    mirrored : the left plate is the mirror image of the right in x = 0 (not simulated).
+    node_weights : (N,) share of each node in the whole particle, or None (all 1).
     """
 
     n_nodes: int
@@ -48,16 +56,24 @@ class RoughPlates:
     right: float
     offset: tuple[float, float] = (0.0, 0.0)
     half_extent: tuple[float, float] = (np.inf, np.inf)
+    mirrored: bool = False
+    node_weights: np.ndarray | None = None
 
-    def moved(self, left: float, right: float) -> RoughPlates:
-        """The same plates at new x positions."""
-        return replace(self, left=float(left), right=float(right))
+    #: No lagged state: the sphere lattice holds the particle by its corrugation alone.
+    lagged = False
+    #: The corrugated lattice is not smooth: a predictor can pick a neighbouring minimum.
+    smooth = False
+
+    def moved(self, left: float | None, right: float) -> RoughPlates:
+        """The same plates at new x positions (``left`` ignored when mirrored)."""
+        left = self.left if self.mirrored or left is None else float(left)
+        return replace(self, left=left, right=float(right))
 
     # Rough plates have no history: the step life cycle of frictional plates is trivial.
     def with_anchors(self, x: np.ndarray) -> RoughPlates:
         return self
 
-    def relagged(self, x: np.ndarray) -> RoughPlates:
+    def relagged(self, x: np.ndarray, weight: float = 1.0) -> RoughPlates:
         return self
 
     def lag_change(self, x: np.ndarray) -> float:
@@ -118,21 +134,28 @@ class RoughPlates:
             np.linalg.norm(sep, axis=1),
         )
 
+    def _pair_energy(self, nodes: np.ndarray, r: np.ndarray) -> float:
+        u = (r / self.diameter - 1.0) ** 2
+        if self.node_weights is not None:
+            u = self.node_weights[nodes] * u
+        return float(0.5 * self.u_p * np.sum(u))
+
     def value(self, x: np.ndarray) -> float:
-        _, _, _, r = self.pairs(x)
-        return float(0.5 * self.u_p * np.sum((r / self.diameter - 1.0) ** 2))
+        nodes, _, _, r = self.pairs(x)
+        return self._pair_energy(nodes, r)
 
     def _pair_gradients(self, x):
         nodes, plate, sep, r = self.pairs(x)
         d = self.diameter
         du = self.u_p * (r / d - 1.0) / d  # dU/dr < 0
+        if self.node_weights is not None:
+            du = self.node_weights[nodes] * du
         grad = (du / r)[:, None] * sep
         return nodes, plate, sep, r, du, grad
 
     def value_and_gradient(self, x: np.ndarray) -> tuple[float, np.ndarray]:
         nodes, _, _, r, _, grad = self._pair_gradients(x)
-        energy = float(0.5 * self.u_p * np.sum((r / self.diameter - 1.0) ** 2))
-        return energy, scatter_nodes(self.n_nodes, nodes, grad)
+        return self._pair_energy(nodes, r), scatter_nodes(self.n_nodes, nodes, grad)
 
     def hessian(self, x: np.ndarray, definite: bool = False) -> BlockHessian:
         """Exact contact Hessian; ``definite=True`` drops the negative lateral term."""
@@ -140,26 +163,36 @@ class RoughPlates:
         n = sep / r[:, None]
         nn = n[:, :, None] * n[:, None, :]
         d2u = self.u_p / self.diameter**2
+        if self.node_weights is not None:
+            d2u = self.node_weights[nodes] * d2u
         lateral = np.maximum(du / r, 0.0) if definite else du / r
         k = (d2u - lateral)[:, None, None] * nn + lateral[:, None, None] * np.eye(3)
         return BlockHessian(self.n_nodes, nodes, nodes, k)
 
     def plate_forces(self, x: np.ndarray) -> tuple[float, float]:
-        """Normal force (N, >= 0) the particle exerts on the right and on the left plate.
+        """Normal force (N, >= 0) the particle exerts on the right and on the left plate
+        (the mirror for a cut model).
 
         The force on a plate sphere is -dU/dx_sphere = +dU/dx_node for each pair; the
         right plate is pushed towards +x, the left towards -x.
         """
         _, plate, _, _, _, grad = self._pair_gradients(x)
         right = float(grad[plate == RIGHT, 0].sum())
-        left = float(-grad[plate == LEFT, 0].sum())
+        left = right if self.mirrored else float(-grad[plate == LEFT, 0].sum())
         return right, left
 
     def n_contacts(self, x: np.ndarray) -> int:
         return int(self.pairs(x)[0].size)
 
-    def touching(self, x: np.ndarray) -> tuple[float, float]:
-        """Plate positions (left, right) at which each plate first touches a node sphere.
+    def summary(self) -> dict:
+        return {"sphere_diameter_mm": self.diameter, "u_p_Nmm": self.u_p}
+
+    def summary_line(self) -> str:
+        return f"rough plates (spheres d_s = {self.diameter:.4g} mm, u_p = {self.u_p:.4g} N mm)"
+
+    def touching(self, x: np.ndarray) -> tuple[float | None, float]:
+        """Plate positions (left, right) at which each plate first touches a node sphere
+        (left None when mirrored).
 
         A plate approaching from +x first touches the node maximising
         x_n + sqrt(d_s^2 - rho^2), rho being the in-plane distance to a lattice site.
@@ -173,7 +206,7 @@ class RoughPlates:
         if not np.any(ok):
             raise ValueError("no node lies within the plates' extent")
         right = float(np.max(x[ok, 0] + reach[ok]))
-        left = float(np.min(x[ok, 0] - reach[ok]))
+        left = None if self.mirrored else float(np.min(x[ok, 0] - reach[ok]))
         return left, right
 
 
@@ -185,12 +218,17 @@ def rough_plates(
     offset: tuple[float, float] = (0.0, 0.0),
     left: float = -np.inf,
     right: float = np.inf,
+    mirrored: bool = False,
+    node_weights: np.ndarray | None = None,
 ) -> RoughPlates:
     """Rough plates, initially out of reach (at -inf and +inf)."""
     if not (np.isfinite(diameter) and diameter > 0):
         raise ValueError(f"sphere diameter d_s = {diameter!r} mm: must be > 0 mm")
     if not (np.isfinite(u_p) and u_p > 0):
         raise ValueError(f"u_p = {u_p!r} N*mm: must be > 0")
+    if node_weights is not None and np.shape(node_weights) != (n_nodes,):
+        raise ValueError(f"node_weights: need one weight per node ({n_nodes},)")
     return RoughPlates(
-        n_nodes, float(diameter), float(u_p), left, right, tuple(offset), tuple(half_extent)
-    )
+        n_nodes, float(diameter), float(u_p), left, right, tuple(offset), tuple(half_extent),
+        bool(mirrored), None if node_weights is None else np.asarray(node_weights, dtype=float),
+    )  # fmt: skip
