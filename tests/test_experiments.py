@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import REFERENCE
+from helpers import REFERENCE
 from inflatables.experiments import DataError, Measured, agreement, load_k_vs_p, load_type_i
 from inflatables.units import PSI_IN_KPA
 
@@ -88,3 +88,19 @@ def test_type_ii_formats(tmp_path):
     (folder / "particle_label-key.txt").write_text("A 1.5 6 10 5\nA 1 6 10 5\n")
     with pytest.raises(DataError, match="line 2: label 'A' appears twice"):
         load_type_ii(tmp_path)
+
+
+@pytest.mark.parametrize("r_over_t, fillet, sign", [(0.0, "0mm", -1), (2.0, "4mm", +1)])
+def test_experiments_have_the_same_sign_of_dk_dp(r_over_t, fillet, sign):
+    """The measured k(p) (../shared/reference) falls at r/t = 0 and rises at r/t = 2 by 0.4 psi,
+    as the a = 0 network does in test_paper_physics_sign_of_dk_dp_for_a0."""
+    from helpers import REFERENCE
+
+    path = (REFERENCE / "Inflatable-particles" / "Experimental data" / "Type I particles"
+            / f"k_vs_P_cylinder_fillet_{fillet}.txt")  # fmt: skip
+    if not path.exists():
+        pytest.skip(f"reference data not found at {path} (clone with ../shared beside it)")
+    psi, k = np.loadtxt(path, comments="#", usecols=(0, 3), ndmin=2).T
+    assert psi[0] == 0 and np.isclose(psi[-1], 1.0)
+    at = int(np.argmin(np.abs(psi - 0.4)))
+    assert sign * (k[at] / k[0] - 1) > 0.02

@@ -1,13 +1,14 @@
-"""The compression protocol: closures, fits, scaling invariance, the paper's physics."""
+"""The compression protocol: closures, scaling invariance, limits, cut increments, the
+paper's physics."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from inflatables.analysis import fit_stiffness, particle_size, top_fraction_mean
 from inflatables.geometry import TypeI
 from inflatables.meshing import mesh_particle
+from inflatables.models.continuum import ContinuumModel
 from inflatables.models.network import SpringModel
 from inflatables.protocol import PressureLimitError, Protocol, run_curve
 from inflatables.solvers import SolverOptions
@@ -44,29 +45,6 @@ def test_bad_solver_and_model_options_are_named():
         SpringModel(construction="per-edge")
     with pytest.raises(ValueError, match="u_l"):
         SpringModel(u_l=-1.0)
-
-
-def test_stiffness_fit():
-    d = np.r_[0, 0.35, 0.7, 1.05, 1.4, 1.75, 2.0]
-    f = 0.2 * d + 0.01 * d**2 + 0.003
-    k, b = fit_stiffness(d, f, 2.0)
-    assert np.isclose(k, np.polyfit(d, f, 1)[0]) and np.isclose(b, np.polyfit(d, f, 1)[1])
-    k0, b0 = fit_stiffness(d, 0.2 * d, 2.0, through_origin=True)
-    assert np.isclose(k0, 0.2) and b0 == 0.0
-    assert np.isclose(fit_stiffness(d, f, 1.05)[0], np.polyfit(d[:4], f[:4], 1)[0])
-
-
-def test_top_fraction_counts_multiplicity():
-    values = np.array([5.0, 4.0, 3.0, 2.0, 1.0])
-    assert np.isclose(top_fraction_mean(values, 0.4), 4.5)
-    # the 5 counted twice fills the top 2 of 6: mean 5
-    assert np.isclose(top_fraction_mean(values, 2 / 6, weights=[2, 1, 1, 1, 1]), 5.0)
-    assert np.isclose(top_fraction_mean(values, 0.5, weights=[2, 1, 1, 1, 1]), 14 / 3)
-
-
-def test_particle_size_of_the_mesh(default_mesh):
-    radius, height = particle_size(default_mesh.nodes, default_mesh.outer_faces)
-    assert abs(radius - 10.0) < 2e-3 and abs(height - 10.0) < 1e-9
 
 
 def test_k_is_proportional_to_size_at_fixed_ratios(paper_particle, coarse_mesh):
@@ -114,47 +92,31 @@ def test_paper_physics_sign_of_dk_dp_for_a0(r_over_t, sign):
     assert 0.1 < curve.k0 < 0.4  # N/mm
 
 
-@pytest.mark.parametrize("r_over_t, fillet, sign", [(0.0, "0mm", -1), (2.0, "4mm", +1)])
-def test_experiments_have_the_same_sign_of_dk_dp(r_over_t, fillet, sign):
-    """The measured k(p) (../shared/reference) falls at r/t = 0 and rises at r/t = 2 by 0.4 psi,
-    as the a = 0 network does in test_paper_physics_sign_of_dk_dp_for_a0."""
-    from conftest import REFERENCE
+def test_limit_point_is_recognised_from_the_pressure_volume_path():
+    """A thin neo-Hookean balloon, p = 2 mu (t/R)(1/l - 1/l^7), has its pressure maximum at
+    l = 7^(1/6) = 1.383: approaching it, dp/dV -> 0 and the diagnosis says limit point;
+    far from it, it does not."""
+    from inflatables.protocol import _limit_diagnosis
 
-    path = (REFERENCE / "Inflatable-particles" / "Experimental data" / "Type I particles"
-            / f"k_vs_P_cylinder_fillet_{fillet}.txt")  # fmt: skip
-    if not path.exists():
-        pytest.skip(f"reference data not found at {path} (clone with ../shared beside it)")
-    psi, k = np.loadtxt(path, comments="#", usecols=(0, 3), ndmin=2).T
-    assert psi[0] == 0 and np.isclose(psi[-1], 1.0)
-    at = int(np.argmin(np.abs(psi - 0.4)))
-    assert sign * (k[at] / k[0] - 1) > 0.02
+    lam = np.linspace(1.0, 1.37, 12)
+    p = 2 * 0.03 * 0.1 * (1 / lam - lam**-7)
+    v = 4 / 3 * np.pi * (10 * lam) ** 3
+    assert "a limit point" in _limit_diagnosis(list(zip(p, v, strict=True)))
+    early = _limit_diagnosis(list(zip(p[:3], v[:3], strict=True)))  # slope still 69%
+    assert "not a limit point" in early
+    assert "Too few" in _limit_diagnosis([(0.0, 1.0), (0.1, 2.0)])
 
 
-def test_a_stalled_quasi_newton_equilibrium_is_finished_by_fire(paper_particle, coarse_mesh,
-                                                                monkeypatch):  # fmt: skip
-    """The quasi-Newton stall on the rough lattice ("no descent step"): the protocol finishes
-    that equilibrium with FIRE and goes on; k equals the unstalled run's within the force
-    tolerance's effect, and the fallback is counted."""
-    from dataclasses import replace
-
-    from inflatables.solvers import policies as proto
-
-    model = SpringModel(a=0.0, u_l=0.018 * 8)
-    args = (paper_particle, model, coarse_mesh, Protocol((0.0,)), SolverOptions(force_tol=1e-9))
-    plain = run_curve(*args)
-    real, calls = proto.minimize, []
-
-    def stall_third_call(energy, x0, method, *a, **kw):
-        calls.append(method)
-        result = real(energy, x0, method, *a, **kw)
-        if len(calls) == 3:  # the second compression step, after its quasi-Newton run
-            return replace(result, converged=False, max_force=1.0, message="no descent step "
-                           "found along the Newton direction of the exact or the projected "
-                           "Hessian", x=x0)  # fmt: skip
-        return result
-
-    monkeypatch.setattr(proto, "minimize", stall_third_call)
-    curve = run_curve(*args, jobs=1)
-    assert calls[:4] == ["quasi-newton"] * 3 + ["fire"]
-    assert curve.solver_stats["fallbacks"] == 1 and curve.solver_stats["fallback_fire_steps"] > 0
-    assert curve.stiffness[0] == pytest.approx(plain.stiffness[0], rel=1e-6)
+def test_compression_increments_are_cut_when_they_do_not_converge():
+    """With Newton limited to 6 iterations per pass, some 0.35 mm closures fail and are
+    halved; the curve completes and k agrees with the uncut run to 1e-4 (the friction path
+    is finer, so not exactly)."""
+    spec = TypeI.from_ratios(r_over_t=2.0)
+    model = ContinuumModel()
+    mesh = mesh_particle(spec, 2.0, 0, *model.mesh_options)
+    protocol = Protocol((0.0,))
+    plain = run_curve(spec, model, mesh, protocol, SolverOptions(), jobs=1)
+    cut = run_curve(spec, model, mesh, protocol, SolverOptions(max_iterations=6), jobs=1)
+    assert plain.solver_stats["cuts"] == 0 and cut.solver_stats["cuts"] >= 1  # measured 3
+    assert np.isclose(cut.k0, plain.k0, rtol=1e-4)  # measured 8e-6
+    assert len(cut.records[0].forces) == len(plain.records[0].forces)  # protocol closures only

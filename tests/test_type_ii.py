@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from conftest import eighth_and_full_k0
+from helpers import eighth_and_full_k0
 from inflatables.cli import main
 from inflatables.geometry import GeometryError, TypeII
 from inflatables.meshing import mesh_particle

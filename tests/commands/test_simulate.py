@@ -13,7 +13,7 @@ import pytest
 
 from inflatables.cli import main
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 COARSE = ["--mesh-size", "2", "--modulus", "180", "--quiet"]
 
 

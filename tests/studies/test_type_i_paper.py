@@ -9,7 +9,7 @@ import json
 import numpy as np
 import pytest
 
-from conftest import REFERENCE
+from helpers import REFERENCE
 from inflatables.cli import main
 from inflatables.studies.type_i_paper import R_OVER_T, type_i_paper
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from conftest import finite_difference_gradient, finite_difference_hessian
+from helpers import finite_difference_gradient, finite_difference_hessian
 from inflatables.energy import Total
 from inflatables.terms.pressure import PressureLoad, cavity_volume
 from inflatables.terms.rough_plates import rough_plates

@@ -1,0 +1,68 @@
+"""Hyperelastic terms: derivatives against finite differences, closed forms of each law."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from helpers import finite_difference_gradient, finite_difference_hessian, sampled_dofs
+from inflatables.energy import Total
+from inflatables.materials import Material
+from inflatables.solvers import newton_minimize
+from inflatables.terms.hyperelastic import hyperelastic
+from inflatables.terms.pressure import PressureLoad, cavity_volume
+from inflatables.verification import (
+    mesh_spherical_shell,
+    thick_sphere_pressure,
+    uniaxial_nominal_stress,
+)
+
+LAWS = [
+    Material("neo-hookean", (0.03,)),
+    Material("mooney-rivlin", (0.02, 0.01)),
+    Material("yeoh", (0.0145, 0.0001, 0.00005)),
+]
+
+
+@pytest.mark.parametrize("material", LAWS, ids=lambda m: m.law)
+def test_hyperelastic_gradient_and_hessian(p2_block, rng, material):
+    term = hyperelastic(p2_block, Material(material.law, material.constants, kappa_ratio=10))
+    x = p2_block.nodes * [1.1, 0.95, 1.02] + 0.01 * rng.standard_normal(p2_block.nodes.shape)
+    dofs = sampled_dofs(rng, x, count=40)
+    e, g = term.value_and_gradient(x)
+    g_fd = finite_difference_gradient(term, x, dofs=dofs)
+    assert np.abs(g.flat[dofs] - g_fd.flat[dofs]).max() < 1e-6 * np.abs(g).max()
+    h = term.hessian(x).tocsr()
+    assert abs(h - h.T).max() < 1e-12 * abs(h).max()
+    h_fd = finite_difference_hessian(term, x, dofs=dofs)
+    assert np.abs(h[:, dofs].toarray() - h_fd[:, dofs]).max() < 1e-6 * abs(h).max()
+
+
+@pytest.mark.parametrize("material", LAWS, ids=lambda m: m.law)
+def test_uniaxial_nominal_stress_matches_the_closed_form(p2_block, material):
+    """Block [0, 2]^3 mm, symmetry planes held, top face stretched; lateral faces free."""
+    side = 2.0
+    term = hyperelastic(p2_block, material)
+    X = p2_block.nodes
+    top = np.abs(X[:, 2] - side) < 1e-9
+    fixed = np.abs(X) < 1e-9
+    fixed[top, 2] = True
+    for lam in (0.8, 1.5, 2.0):
+        x = X * np.array([lam**-0.5, lam**-0.5, lam])
+        result = newton_minimize(term, x, 1e-12, fixed=fixed).require()
+        nominal = term.value_and_gradient(result.x)[1][top, 2].sum() / side**2
+        exact = uniaxial_nominal_stress(material, lam)  # incompressible uniaxial tension
+        assert abs(nominal / exact - 1) < 2e-3  # K = 1000 mu: measured 3e-4 to 1e-3
+
+
+def test_thick_sphere_inflation_matches_the_closed_form():
+    inner, outer, mu = 5.0, 10.0, 0.06
+    mesh = mesh_spherical_shell(inner, outer, 2.5, order=2)
+    energy = hyperelastic(mesh, Material("neo-hookean", (mu / 2,)))
+    volume = cavity_volume(mesh)
+    fixed = np.abs(mesh.nodes) < 1e-9
+    x = mesh.nodes
+    for p in (0.01, 0.03, 0.04):  # inner stretch up to 1.36
+        x = newton_minimize(Total((energy, PressureLoad(volume, p))), x, 1e-12, fixed=fixed).x
+        stretch = np.linalg.norm(x[mesh.cavity_nodes], axis=1).mean() / inner
+        assert abs(thick_sphere_pressure(stretch, inner, outer, mu) / p - 1) < 2e-3
