@@ -99,7 +99,8 @@ def _invariants(x, cells, dn):
 @numba.njit(cache=True)
 def _principal(x, cells, dn):
     """Isochoric principal stretches (M, Q, 3) and the eigenvectors of Cbar (M, Q, 3, 3),
-    as columns."""
+    as columns. An inverted point (J <= 0) gets NaN stretches, so that its energy is NaN
+    and a line search rejects the step, as with the invariant laws."""
     n_cells, n_q = dn.shape[0], dn.shape[1]
     lam, vec = np.empty((n_cells, n_q, 3)), np.empty((n_cells, n_q, 3, 3))
     f = np.empty((3, 3))
@@ -107,7 +108,12 @@ def _principal(x, cells, dn):
         for q in range(n_q):
             _gradient_at(x, cells, dn, e, q, f)
             j, _, _, _, c, _ = _kinematics(f)
-            values, vectors = np.linalg.eigh(j ** (-2.0 / 3.0) * c)
+            cbar = j ** (-2.0 / 3.0) * c
+            if not (j > 0.0 and np.all(np.isfinite(cbar))):
+                lam[e, q] = np.nan
+                vec[e, q] = np.eye(3)
+                continue
+            values, vectors = np.linalg.eigh(cbar)
             for k in range(3):
                 lam[e, q, k] = np.sqrt(values[k])
             vec[e, q] = vectors
