@@ -35,6 +35,18 @@ def symmetry_node_weights(mesh: Mesh) -> np.ndarray:
     return 0.5 ** np.sum(np.abs(mesh.nodes) < tol, axis=1)
 
 
+def whole_mean_edge_length(mesh: Mesh) -> float:
+    """<l0> (mm) of the whole particle from an eighth mesh: each corner edge weighted by
+    its share of the mirror images (1/2 if it lies in a symmetry plane, 1/4 on two), so
+    that an eighth and the mirrored whole build the same lattice."""
+    tol = 1e-9 * float(np.abs(mesh.nodes).max())
+    on = np.abs(mesh.nodes) < tol
+    e = mesh.edges
+    weight = 0.5 ** np.sum(on[e[:, 0]] & on[e[:, 1]], axis=1)
+    length = np.linalg.norm(mesh.nodes[e[:, 1]] - mesh.nodes[e[:, 0]], axis=1)
+    return float(np.sum(weight * length) / np.sum(weight))
+
+
 def equivalent_spring_energy(mesh: Mesh, youngs_modulus: float) -> float:
     """u_l (N*mm) of a per-tetrahedron spring network of Young's modulus E on ``mesh``:
     the affine estimate E = n_s u_l / 6 with n_s = 12 N_tet / V springs per mm^3."""

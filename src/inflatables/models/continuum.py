@@ -30,7 +30,7 @@ from ..materials import PRESETS, Material
 from ..mesh import Mesh
 from ..terms.hyperelastic import Hyperelastic, hyperelastic
 from ..units import mpa_to_kpa
-from .contact import FlatContact, RoughContact, equivalent_spring_energy
+from .contact import FlatContact, RoughContact, equivalent_spring_energy, whole_mean_edge_length
 
 
 @dataclass(frozen=True)
@@ -80,7 +80,7 @@ class ContinuumModel:
             youngs_modulus=youngs,
             energy_scale=equivalent_spring_energy(mesh, youngs),
             mesh_size=h,
-            mean_rest_length=mesh.mean_edge_length(),
+            mean_rest_length=whole_mean_edge_length(mesh) if eighth else mesh.mean_edge_length(),
             mirrored=eighth,
         )
         fixed = np.zeros(mesh.nodes.shape, dtype=bool)
