@@ -15,6 +15,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import TypeVar
 
 import numpy as np
 
@@ -22,6 +23,8 @@ from .contracts import EnergyTerm
 from .mesh import Mesh
 from .solvers.newton import newton_minimize
 from .verification import mesh_block
+
+T = TypeVar("T", bound=EnergyTerm)
 
 
 @dataclass(frozen=True)
@@ -37,12 +40,12 @@ class BlockTest:
 
 
 def uniaxial_block_test(
-    elastic_factory: Callable[[Mesh], EnergyTerm],
+    elastic_factory: Callable[[Mesh], T],
     side: float,
     mesh_size: float,
     seed: int = 0,
     strain: float = 1e-4,
-    affine: Callable[[EnergyTerm, float], float] | None = None,
+    affine: Callable[[T, float], float] | None = None,
 ) -> BlockTest:
     """Measure E and nu of the energy built by ``elastic_factory(mesh)`` on a cube.
 

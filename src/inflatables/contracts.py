@@ -15,7 +15,43 @@ import numpy as np
 
 if TYPE_CHECKING:
     from .energy import BlockHessian
+    from .geometry import RevolvedProfile
     from .mesh import Mesh
+
+
+class ParticleSpec(Protocol):
+    """A particle (:mod:`inflatables.geometry`): its size (mm), its ratios, and the outer
+    and cavity profiles the mesher revolves."""
+
+    @property
+    def kind(self) -> str: ...
+
+    @property
+    def height(self) -> float: ...
+
+    @property
+    def radius(self) -> float: ...
+
+    @property
+    def thickness(self) -> float: ...
+
+    @property
+    def fillet_radius(self) -> float: ...
+
+    @property
+    def r_over_t(self) -> float: ...
+
+    @property
+    def h_over_t(self) -> float: ...
+
+    @property
+    def R_over_t(self) -> float: ...  # noqa: N802 - the paper's symbol
+
+    def outer_profile(self) -> RevolvedProfile: ...
+
+    def cavity_profile(self) -> RevolvedProfile: ...
+
+    def describe(self) -> dict: ...
 
 
 @runtime_checkable
@@ -118,7 +154,7 @@ class ContactSpec(Protocol):
 
     name: str
 
-    def build(self, mesh: Mesh, particle, scales: ContactScales) -> ContactTerm: ...
+    def build(self, mesh: Mesh, particle: ParticleSpec, scales: ContactScales) -> ContactTerm: ...
 
     def describe(self) -> dict: ...
 
@@ -238,4 +274,4 @@ class ParticleModel(Protocol):
         """Every parameter as JSON-ready values (for files and cache keys)."""
         ...
 
-    def build(self, mesh: Mesh, particle) -> BuiltModel: ...
+    def build(self, mesh: Mesh, particle: ParticleSpec) -> BuiltModel: ...

@@ -162,7 +162,7 @@ def load_label_key(path: Path) -> dict[str, LabelKey]:
             raise DataError(f"{path}, line {number}: ratios must be finite and >= 0")
         if label in out:
             raise DataError(f"{path}, line {number}: label {label!r} appears twice")
-        out[label] = LabelKey(label, *values, comment=comment)
+        out[label] = LabelKey(label, values[0], values[1], values[2], values[3], comment)
     if not out:
         raise DataError(f"{path}: no data rows")
     return out

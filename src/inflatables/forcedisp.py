@@ -129,12 +129,12 @@ def read_test_csv(path: Path) -> dict:
                 )
     if meta is None:
         raise DataError(f"{path}: no data rows")
-    d = np.array(d)
-    if np.any(np.diff(d) <= 0):
-        line = int(np.flatnonzero(np.diff(d) <= 0)[0]) + 3
+    displacement = np.array(d)
+    if np.any(np.diff(displacement) <= 0):
+        line = int(np.flatnonzero(np.diff(displacement) <= 0)[0]) + 3
         raise DataError(f"{path}, line {line}: displacement must increase strictly")
     pressure = meta[0] if units[0] == "pressure_kPa" else float(psi_to_kpa(meta[0]))
-    return {"d": d, "f": np.array(f), "pressure_kpa": pressure, "sample": meta[1],
+    return {"d": displacement, "f": np.array(f), "pressure_kpa": pressure, "sample": meta[1],
             "repeat": meta[2]}  # fmt: skip
 
 
@@ -149,7 +149,7 @@ def analyse_files(paths, window: float = 2.0, detect_contact: bool = True) -> li
             raise DataError(f"{path}: {exc}") from None
         fits.append(TestFit(str(path), test["pressure_kpa"], test["sample"], test["repeat"],
                             c, k, b, n, res))  # fmt: skip
-    seen = {}
+    seen: dict[tuple, str] = {}
     for fit in fits:
         key = (round(fit.pressure_kpa, 9), fit.sample, fit.repeat)
         if key in seen:
@@ -165,13 +165,13 @@ def summarise(fits: list[TestFit]) -> dict[str, np.ndarray]:
     """Per pressure (kPa, increasing): mean k, its standard deviation (ddof = 1), k/k0 and
     the number of tests (samples x repeats)."""
     pressures = np.unique([round(fit.pressure_kpa, 9) for fit in fits])
-    mean, std, count = [], [], []
+    means, stds, count = [], [], []
     for p in pressures:
         k = np.array([fit.stiffness for fit in fits if round(fit.pressure_kpa, 9) == p])
-        mean.append(k.mean())
-        std.append(k.std(ddof=1) if len(k) > 1 else 0.0)
+        means.append(k.mean())
+        stds.append(k.std(ddof=1) if len(k) > 1 else 0.0)
         count.append(len(k))
-    mean, std = np.array(mean), np.array(std)
+    mean, std = np.array(means), np.array(stds)
     out = {"pressure_kPa": pressures, "k_N_per_mm": mean, "k_std_N_per_mm": std,
            "tests": np.array(count)}  # fmt: skip
     if pressures[0] == 0:

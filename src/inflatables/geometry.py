@@ -129,6 +129,17 @@ class _Cylinder:
     """What type I and type II share: a cylinder of height H, radius R, wall thickness t
     and outer fillet r, with caps of thickness ``cap`` and a revolved cavity."""
 
+    # Fields of the dataclasses that derive from this (lengths in mm).
+    height: float
+    radius: float
+    thickness: float
+    fillet_radius: float
+    cap_thickness: float | None
+    cavity_corner: str
+
+    def cavity_profile(self) -> RevolvedProfile:
+        raise NotImplementedError
+
     def _check_cylinder(self) -> None:
         """The checks common to both types (the caps' own check stays with each type)."""
         H, R, t, r = self.height, self.radius, self.thickness, self.fillet_radius

@@ -23,12 +23,17 @@ import csv
 import json
 import shutil
 import tempfile
+from collections.abc import Mapping
 from contextlib import contextmanager
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .units import mpa_to_kpa
+
+if TYPE_CHECKING:
+    from .simulation import SimulationResult
 
 MARKER = "inputs.json"
 
@@ -68,8 +73,8 @@ def _json_default(value):
     raise TypeError(f"not JSON serialisable: {type(value).__name__}")
 
 
-def write_table(path: Path, table: dict[str, np.ndarray]) -> None:
-    """Write columns of equal length as a CSV with a header row."""
+def write_table(path: Path, table: Mapping[str, Any]) -> None:
+    """Write columns (sequences of equal length) as a CSV with a header row."""
     names = list(table)
     with open(path, "w", newline="") as fh:
         writer = csv.writer(fh)
@@ -89,7 +94,7 @@ def _force_rows(result):
                 yield (trial, curve.seed, mpa_to_kpa(record.pressure), d, f, f2, record.stiffness)
 
 
-def write_states_vtu(result, folder: Path) -> None:
+def write_states_vtu(result: SimulationResult, folder: Path) -> None:
     """ParaView files of the first trial's inflated and compressed states.
 
     Tetrahedra carry the displacement (points) and the model's fields
@@ -165,7 +170,7 @@ def write_marker(folder: Path, inputs: dict) -> None:
     (folder / MARKER).write_text(json.dumps(inputs, indent=2, default=_json_default))
 
 
-def write_results(result, out, write_vtu: bool = True) -> Path:
+def write_results(result: SimulationResult, out: str | Path, write_vtu: bool = True) -> Path:
     """Write every output of ``result`` into ``out`` atomically; returns the folder."""
     from .plots import plot_stiffness
 
@@ -189,7 +194,7 @@ def write_results(result, out, write_vtu: bool = True) -> Path:
     return out
 
 
-def write_strain_sections(result, folder: Path) -> None:
+def write_strain_sections(result: SimulationResult, folder: Path) -> None:
     """``strain_section.png`` (inflated) and ``strain_section_compressed.png`` at the
     highest pressure: lambda_1 - 1 on the plane y = 0 of the first trial (continuum only;
     see :meth:`~inflatables.simulation.SimulationResult.strain_sections`)."""

@@ -24,13 +24,17 @@ from __future__ import annotations
 
 import contextlib
 import math
+from typing import Any
 
 import numpy as np
 
+from .contracts import ParticleSpec
 from .geometry import RevolvedProfile
 from .mesh import TET_FLIP, Mesh, orient_faces, tet_signed_volumes
 
 GOLDEN = (math.sqrt(5) - 1) / 2
+#: The ``gmsh.model`` API (a module of functions, untyped).
+GmshModel = Any
 SYMMETRIES = ("full", "eighth")
 #: gmsh element types: tetrahedra and triangles of order 1 and 2.
 TET_TYPE, TRI_TYPE = {1: 4, 2: 11}, {1: 2, 2: 9}
@@ -105,7 +109,7 @@ def _profile_face(occ, p: RevolvedProfile) -> int:
     return occ.addPlaneSurface([loop])
 
 
-def surface_points(model, tag: int) -> np.ndarray:
+def surface_points(model: GmshModel, tag: int) -> np.ndarray:
     """Points (K, 3) on a surface's boundary curves (their parametric midpoints).
 
     The middle of a surface's parameter range need not lie on the surface (a flat ring
@@ -119,13 +123,13 @@ def surface_points(model, tag: int) -> np.ndarray:
     return np.asarray(points, dtype=float).reshape(-1, 3)
 
 
-def is_symmetry_plane(model, tag: int, tol: float) -> bool:
+def is_symmetry_plane(model: GmshModel, tag: int, tol: float) -> bool:
     """Whether surface ``tag`` lies in one of the planes x = 0, y = 0 or z = 0."""
     box = np.array(model.getBoundingBox(2, tag))
     return bool(np.any((box[3:] - box[:3] < tol) & (np.abs(box[:3]) < tol)))
 
 
-def tag_groups(model, volume: int, groups: dict[str, list[int]]) -> dict[str, list[int]]:
+def tag_groups(model: GmshModel, volume: int, groups: dict[str, list[int]]) -> dict[str, list[int]]:
     """Add the physical groups (the solid ``silicone`` and each named surface group)."""
     model.addPhysicalGroup(3, [volume], name="silicone")
     for name, tags in groups.items():
@@ -134,7 +138,9 @@ def tag_groups(model, volume: int, groups: dict[str, list[int]]) -> dict[str, li
     return {"silicone": [volume], **groups}
 
 
-def build_particle(model, spec, seed: int = 0, symmetry: str = "full") -> dict[str, list[int]]:
+def build_particle(
+    model: GmshModel, spec: ParticleSpec, seed: int = 0, symmetry: str = "full"
+) -> dict[str, list[int]]:
     """Add the particle ``spec`` (outer and cavity profiles) to the gmsh ``model``.
 
     ``symmetry="eighth"`` keeps the part x, y, z >= 0 (the mirror planes of a particle
@@ -182,7 +188,9 @@ def build_particle(model, spec, seed: int = 0, symmetry: str = "full") -> dict[s
 # -- 2. meshing and conversion ----------------------------------------------------------
 
 
-def generate(model, mesh_size: float, seed: int = 0, order: int = 1, robust: bool = False):
+def generate(
+    model: GmshModel, mesh_size: float, seed: int = 0, order: int = 1, robust: bool = False
+) -> None:
     """Mesh ``model`` in 3D at the target edge length ``mesh_size`` (mm).
 
     ``robust``: linear tetrahedra are made and optimised first, then raised to second
@@ -206,7 +214,7 @@ def generate(model, mesh_size: float, seed: int = 0, order: int = 1, robust: boo
         model.mesh.optimize("HighOrder")
 
 
-def _triangles(model, tags: list[int], order: int) -> np.ndarray:
+def _triangles(model: GmshModel, tags: list[int], order: int) -> np.ndarray:
     """The triangles (T, 3 order) of surfaces ``tags``, as gmsh node tags."""
     blocks = [np.empty((0, 3 * order), dtype=np.uint64)]
     for tag in tags:
@@ -219,7 +227,7 @@ def _triangles(model, tags: list[int], order: int) -> np.ndarray:
     return np.concatenate(blocks)
 
 
-def model_to_mesh(model, groups: dict[str, list[int]], order: int, info: dict) -> Mesh:
+def model_to_mesh(model: GmshModel, groups: dict[str, list[int]], order: int, info: dict) -> Mesh:
     """Convert the meshed gmsh ``model`` to a :class:`Mesh`: the tetrahedra of the
     ``silicone`` group and the triangles of the ``cavity``, ``outer`` and ``symmetry``
     groups. Raises :class:`InvalidMeshError` if they do not make a valid solid."""
@@ -275,7 +283,9 @@ def assemble(node_tags, coords, tet_nodes, triangles: dict[str, np.ndarray], inf
     return mesh
 
 
-def check_mesh_options(spec, mesh_size: float, seed: int, order: int, symmetry: str) -> None:
+def check_mesh_options(
+    spec: ParticleSpec, mesh_size: float, seed: int, order: int, symmetry: str
+) -> None:
     """Raise ValueError naming the option unless a particle can be meshed this way."""
     if not (isinstance(mesh_size, (int, float)) and math.isfinite(mesh_size) and mesh_size > 0):
         raise ValueError(f"mesh_size = {mesh_size!r} mm: must be a length > 0 mm")
@@ -299,7 +309,11 @@ def check_mesh_options(spec, mesh_size: float, seed: int, order: int, symmetry: 
 
 
 def mesh_particle(
-    spec, mesh_size: float = 1.0, seed: int = 0, order: int = 1, symmetry: str = "full"
+    spec: ParticleSpec,
+    mesh_size: float = 1.0,
+    seed: int = 0,
+    order: int = 1,
+    symmetry: str = "full",
 ) -> Mesh:
     """Mesh a particle spec (anything with ``outer_profile()`` and ``cavity_profile()``).
 

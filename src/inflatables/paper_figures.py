@@ -19,7 +19,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .studies.type_i_paper import R_OVER_T, SCALING_T, SECTION_KPA, SPRING_A  # noqa: E402
-from .units import PSI_IN_KPA  # noqa: E402
+from .units import kpa_to_psi, psi_to_kpa  # noqa: E402
 
 COLORS = {rt: plt.cm.viridis(i / (len(R_OVER_T) - 0.6)) for i, rt in enumerate(R_OVER_T)}
 SPRING_STYLE = {1.0: ("tab:blue", "^"), 0.33: ("m", "D"), 0.0: ("tab:green", "<")}
@@ -41,7 +41,7 @@ def _save(fig, path: Path) -> Path:
 def _pressure_axis(ax, ylabel: str) -> None:
     ax.set_xlabel("inflation pressure p (kPa)")
     ax.set_ylabel(ylabel)
-    top = ax.secondary_xaxis("top", functions=(lambda x: x / PSI_IN_KPA, lambda x: x * PSI_IN_KPA))
+    top = ax.secondary_xaxis("top", functions=(kpa_to_psi, psi_to_kpa))
     top.set_xlabel("p (psi)", fontsize=8)
     top.tick_params(labelsize=7)
 
@@ -131,17 +131,17 @@ def fig_scaling(curves: dict, path: Path) -> Path:
     _pressure_axis(ax, "k / k0")
     ax.set_title("neo-Hookean, r/t = 2, R/t = H/t = 5, mesh size x t / 2 mm", fontsize=9)
     ax.legend(fontsize=8)
-    ts, k0 = np.array(ts), np.array(k0)
-    ax_k.plot(ts, k0 / ts, "ko-", mfc="white")
-    if len(ts):
-        ax_k.set_ylim(0, 1.3 * max(k0 / ts))
+    thickness, k_zero = np.array(ts), np.array(k0)
+    ax_k.plot(thickness, k_zero / thickness, "ko-", mfc="white")
+    if len(thickness):
+        ax_k.set_ylim(0, 1.3 * max(k_zero / thickness))
     ax_k.set_xlabel("wall thickness t (mm)")
     ax_k.set_ylabel("k0 / t (N/mm$^2$)")
     ax_k.set_title("k proportional to size: k0 / t constant", fontsize=9)
     return _save(fig, path)
 
 
-def fig_sections(curves: dict, variant: str, path: Path) -> Path:
+def fig_sections(curves: dict, variant: str, path: Path) -> Path | None:
     """Fig. 4C: lambda_1 - 1 on the section y = 0 at the highest pressure, inflated (top
     row) and compressed to the largest closure (bottom row), one column per r/t, one scale."""
     from matplotlib.collections import PolyCollection
@@ -188,6 +188,7 @@ def fig_sections(curves: dict, variant: str, path: Path) -> Path:
             ax.set_xlabel("x (mm)", fontsize=8)
             ax.set_ylabel("z (mm)", fontsize=8)
             ax.tick_params(labelsize=7)
+    assert coll is not None
     fig.colorbar(
         coll, ax=axes, shrink=0.7, label="maximum principal strain $\\lambda_1 - 1$ (element mean)"
     )
@@ -227,7 +228,7 @@ def fig_spring_strain(curves: dict, path: Path) -> Path:
     fig, axes = plt.subplots(
         1, len(SPRING_A) + 1, figsize=(4.0 * (len(SPRING_A) + 1), 3.9), constrained_layout=True
     )
-    at_p = {rt: [] for rt in R_OVER_T}
+    at_p: dict[float, list] = {rt: [] for rt in R_OVER_T}
     for ax, a in zip(axes, SPRING_A, strict=False):
         for rt in R_OVER_T:
             curve = curves.get(("stiffness", f"springs a={a:g}", rt, 2.0))

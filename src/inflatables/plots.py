@@ -10,7 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .units import PSI_IN_KPA  # noqa: E402
+from .units import kpa_to_psi, psi_to_kpa  # noqa: E402
 
 
 def plot_stiffness(
@@ -23,7 +23,7 @@ def plot_stiffness(
     ax.axhline(1.0, color="0.6", lw=0.8, ls=":")
     ax.set_xlabel("inflation pressure p (kPa)")
     ax.set_ylabel("k / k0")
-    top = ax.secondary_xaxis("top", functions=(lambda x: x / PSI_IN_KPA, lambda x: x * PSI_IN_KPA))
+    top = ax.secondary_xaxis("top", functions=(kpa_to_psi, psi_to_kpa))
     top.set_xlabel("p (psi)")
     ax_k.errorbar(
         p, table["k_N_per_mm"], yerr=table["k_std_N_per_mm"], marker="s", capsize=3, color="C1"
@@ -75,10 +75,10 @@ def plot_section(
     plt.close(fig)
 
 
-def plot_study(results, path: Path, column: str, label: str) -> None:
+def plot_study(results: list[dict], path: Path, column: str, label: str) -> None:
     """One curve per case of a study: ``column`` of each case's table vs p (kPa)."""
     fig, ax = plt.subplots(figsize=(7.5, 4.5), constrained_layout=True)
-    styles = {}
+    styles: dict[str, tuple] = {}
     only_springs = all(r["label"].endswith(" springs") for r in results)
     for r in results:
         name, _, model = r["label"].partition(" ")
@@ -90,7 +90,7 @@ def plot_study(results, path: Path, column: str, label: str) -> None:
     ax.axhline(1.0, color="0.6", lw=0.8, ls=":")
     ax.set_xlabel("inflation pressure p (kPa)")
     ax.set_ylabel(label)
-    top = ax.secondary_xaxis("top", functions=(lambda x: x / PSI_IN_KPA, lambda x: x * PSI_IN_KPA))
+    top = ax.secondary_xaxis("top", functions=(kpa_to_psi, psi_to_kpa))
     top.set_xlabel("p (psi)")
     ax.legend(ncol=2, fontsize=7, title="solid: continuum, dashed: springs", title_fontsize=7)
     fig.savefig(path, dpi=150)

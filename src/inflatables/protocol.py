@@ -33,10 +33,17 @@ from functools import partial
 import numpy as np
 
 from .analysis import fit_stiffness, rigid_align, top_fraction_mean
-from .contracts import BuiltModel, ContactTerm, ParticleModel
+from .contracts import BuiltModel, ContactTerm, ParticleModel, ParticleSpec
 from .energy import Total
 from .mesh import Mesh
-from .solvers import Cholesky, ConvergenceError, SecantMemory, SolverOptions, dof_permutation
+from .solvers import (
+    Cholesky,
+    ConvergenceError,
+    MinimizeResult,
+    SecantMemory,
+    SolverOptions,
+    dof_permutation,
+)
 from .solvers.linear import fill_reducing_ordering
 from .solvers.policies import Equilibrium, SolverStats, Staggering, cut_increments
 from .terms.pressure import CavityVolume, PressureLoad, QuadraticCavityVolume, cavity_volume
@@ -156,7 +163,7 @@ class Experiment:
     ordering : fill-reducing node ordering of the mesh, for the linear solvers.
     """
 
-    particle: object
+    particle: ParticleSpec
     mesh: Mesh
     built: BuiltModel
     protocol: Protocol
@@ -218,7 +225,7 @@ def inflate(exp: Experiment, linear: Cholesky, stats: SolverStats, tick) -> list
     for p in map(float, exp.protocol.pressures):
         x, reuse = history[-1][1], len(inflated) > 1
 
-        def at(target: float, p: float = p, reuse: bool = reuse) -> object:
+        def at(target: float, p: float = p, reuse: bool = reuse) -> MinimizeResult:
             nonlocal x
             energy = Total((exp.built.elastic, PressureLoad(exp.volume, target)))
             start = _extrapolate(history, target) if target == p and x is history[-1][1] else x
@@ -313,7 +320,7 @@ def compress(exp: Experiment, pressure: float, x_inflated: np.ndarray,
     for step, delta in enumerate(map(float, exp.closures)):
         what = f"compression by {delta:.3g} mm at {mpa_to_kpa(pressure):.4g} kPa"
 
-        def close(target: float, step: int = step, what: str = what) -> object:
+        def close(target: float, step: int = step, what: str = what) -> MinimizeResult:
             if not np.isclose(target, exp.closures[step]):
                 what = f"{what} (closure {target:.4g} mm)"
             plates = state.contact.moved(None if left0 is None else left0 + target / 2,
@@ -321,7 +328,9 @@ def compress(exp: Experiment, pressure: float, x_inflated: np.ndarray,
             start = _extrapolate(state.history, target) if plates.smooth else state.x
             before = stats.iterations
 
-            def solve(term, x, reuse, tol_factor):
+            def solve(
+                term: ContactTerm, x: np.ndarray, reuse: bool, tol_factor: float
+            ) -> MinimizeResult:
                 res = exp.solve(Total((exp.built.elastic, load, term)), x, what,
                                 tol=exp.solve.force_tol * tol_factor, linear=linear,
                                 secants=secants, reuse_base=reuse)  # fmt: skip
@@ -402,7 +411,7 @@ def record(exp: Experiment, inflated: Inflated, sweep: Sweep) -> PressureRecord:
 
 
 def run_curve(
-    spec,
+    spec: ParticleSpec,
     model: ParticleModel,
     mesh: Mesh,
     protocol: Protocol,

@@ -149,7 +149,7 @@ class SimulationResult:
 def simulate(
     particle: TypeI | TypeII | None = None,
     model: ParticleModel | None = None,
-    pressures: str | Sequence[float] = PAPER_PRESSURES,
+    pressures: str | Sequence[float] | np.ndarray = PAPER_PRESSURES,
     trials: int = 1,
     seed: int = 0,
     mesh_size: float = 1.0,

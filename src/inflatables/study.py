@@ -55,7 +55,7 @@ class Case:
     protocol: tuple[tuple[str, object], ...] = ()  # Protocol overrides as (name, value)
     solver: SolverOptions = field(default_factory=SolverOptions)
     label: str = ""  # for tables and figures; not part of the key
-    tags: tuple[tuple[str, object], ...] = ()  # what the case stands for in a study; not keyed
+    tags: tuple[tuple[str, str | float], ...] = ()  # what it stands for in a study; not keyed
 
     def inputs(self) -> dict:
         """Every input that determines the result and the results schema, as JSON-ready
@@ -72,7 +72,7 @@ class Case:
             "version": __version__,
         }
 
-    def tag(self, name: str, default: object = None) -> object:
+    def tag(self, name: str, default: str | float | None = None) -> str | float | None:
         return dict(self.tags).get(name, default)
 
     def key(self) -> str:
@@ -200,11 +200,11 @@ def run_study(
     for i, path in enumerate(paths):
         if path.exists():
             try:
-                results[i] = json.loads(path.read_text())
+                stored = json.loads(path.read_text())
             except ValueError:  # a foreign or damaged file: recompute it
-                results[i] = None
-            if retry_failed and results[i] is not None and "failed" in results[i]:
-                results[i] = None
+                continue
+            if not (retry_failed and "failed" in stored):
+                results[i] = stored
     todo = [i for i, r in enumerate(results) if r is None]
     bar = None
     if progress:
@@ -233,4 +233,4 @@ def run_study(
     finally:
         if bar:
             bar.close()
-    return results
+    return [r for r in results if r is not None]

@@ -267,7 +267,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         spec = particle_from_args(args)
         model = model_from_args(args)
-        pressures = parse_pressures(args.pressures)
+        parse_pressures(args.pressures)  # checked here; simulate() reads the text itself
         solver = SolverOptions(method=args.solver, force_tol=args.force_tol)
         protocol = {
             "step": args.step,
@@ -280,7 +280,7 @@ def run(args: argparse.Namespace) -> int:
         return _fail(str(exc), EXIT_BAD_INPUT)
     try:
         result = simulate(
-            spec, model, pressures * 1e3, trials=args.trials, seed=args.seed,
+            spec, model, args.pressures, trials=args.trials, seed=args.seed,
             mesh_size=args.mesh_size, solver=solver, protocol=protocol, out=out,
             progress=not args.quiet, jobs=args.jobs, write_vtu=not args.no_vtu,
         )  # fmt: skip

@@ -22,7 +22,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from ..contracts import ContactScales
+from ..contracts import ContactScales, ParticleSpec
 from ..mesh import Mesh
 from ..terms.flat_plates import FlatPlates, flat_plates
 from ..terms.rough_plates import RoughPlates, rough_plates
@@ -79,7 +79,7 @@ class RoughContact:
     def describe(self) -> dict:
         return {"contact": self.name, **asdict(self)}
 
-    def build(self, mesh: Mesh, particle, scales: ContactScales) -> RoughPlates:
+    def build(self, mesh: Mesh, particle: ParticleSpec, scales: ContactScales) -> RoughPlates:
         if scales.mirrored and not all(2 * v == round(2 * v) for v in self.lattice_offset):
             raise ValueError(
                 f"lattice_offset = {self.lattice_offset!r}: a model cut by symmetry planes "
@@ -121,7 +121,7 @@ class FlatContact:
     def describe(self) -> dict:
         return {"contact": self.name, **asdict(self)}
 
-    def build(self, mesh: Mesh, particle, scales: ContactScales) -> FlatPlates:
+    def build(self, mesh: Mesh, particle: ParticleSpec, scales: ContactScales) -> FlatPlates:
         k_n = self.contact_stiffness * scales.youngs_modulus / scales.mesh_size
         return flat_plates(mesh, k_n, mu=self.friction, mirrored=scales.mirrored)
 

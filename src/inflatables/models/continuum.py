@@ -25,7 +25,14 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from ..analysis import particle_size, principal_stretches
-from ..contracts import ContactScales, ContactTerm, MeshOptions, StateFields, Strains
+from ..contracts import (
+    ContactScales,
+    ContactTerm,
+    MeshOptions,
+    ParticleSpec,
+    StateFields,
+    Strains,
+)
 from ..materials import PRESETS, Material
 from ..mesh import Mesh
 from ..terms.hyperelastic import Hyperelastic, hyperelastic
@@ -67,7 +74,7 @@ class ContinuumModel:
                 "contact": self.contact.describe(), "symmetry": self.symmetry,
                 "order": self.order}  # fmt: skip
 
-    def build(self, mesh: Mesh, particle) -> BuiltContinuumModel:
+    def build(self, mesh: Mesh, particle: ParticleSpec) -> BuiltContinuumModel:
         if mesh.symmetry != self.symmetry or mesh.order != self.order:
             raise ValueError(
                 f"the continuum model needs a mesh with symmetry={self.symmetry!r}, "

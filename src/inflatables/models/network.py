@@ -27,7 +27,14 @@ import numpy as np
 
 from ..analysis import particle_size
 from ..calibration import NetworkCalibration, calibrate_network
-from ..contracts import ContactScales, ContactTerm, MeshOptions, StateFields, Strains
+from ..contracts import (
+    ContactScales,
+    ContactTerm,
+    MeshOptions,
+    ParticleSpec,
+    StateFields,
+    Strains,
+)
 from ..mesh import Mesh
 from ..terms.springs import CONSTRUCTIONS, U_L_DEFAULT, SpringNetwork, spring_network
 from ..units import mpa_to_kpa
@@ -78,7 +85,7 @@ class SpringModel:
         params = {k: v for k, v in asdict(self).items() if k != "contact"}
         return {"model": self.name, **params, "contact": self.contact.describe()}
 
-    def build(self, mesh: Mesh, particle) -> BuiltSpringModel:
+    def build(self, mesh: Mesh, particle: ParticleSpec) -> BuiltSpringModel:
         calibration = calibrate_network(mesh, self.construction, self.u_l, self.youngs_modulus)
         network = spring_network(mesh, self.a, calibration.u_l, self.construction)
         l0 = mesh.mean_edge_length()

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..contracts import EnergyTerm
 from .result import MinimizeResult, max_node_force, stop_reason
 
 
@@ -47,7 +48,9 @@ class FireState:
     n_pos: int
 
 
-def largest_eigenvalue(energy, x: np.ndarray, iterations: int = 30, seed: int = 0) -> float:
+def largest_eigenvalue(
+    energy: EnergyTerm, x: np.ndarray, iterations: int = 30, seed: int = 0
+) -> float:
     """Power-iteration estimate (x 1.05) of the Hessian's largest eigenvalue (N/mm)."""
     h = energy.hessian(x).tocsr()
     v = np.random.default_rng(seed).standard_normal(h.shape[0])
@@ -61,22 +64,24 @@ def largest_eigenvalue(energy, x: np.ndarray, iterations: int = 30, seed: int = 
     return 1.05 * lam
 
 
-def fire_init(energy, x: np.ndarray, params: FireParams, fixed=None) -> FireState:
+def fire_init(energy: EnergyTerm, x: np.ndarray, params: FireParams, fixed=None) -> FireState:
     e, g = energy.value_and_gradient(x)
     force = -g if fixed is None else np.where(fixed, 0.0, -g)
     dt = params.dt_md
     if dt is None:
-        dt = 0.1 / np.sqrt(largest_eigenvalue(energy, x))
+        dt = 0.1 / float(np.sqrt(largest_eigenvalue(energy, x)))
     return FireState(x.copy(), np.zeros_like(x), force, e, dt, params.alpha_start, 0)
 
 
-def fire_step(energy, state: FireState, params: FireParams, dt_max: float, fixed=None) -> FireState:
+def fire_step(
+    energy: EnergyTerm, state: FireState, params: FireParams, dt_max: float, fixed=None
+) -> FireState:
     """One FIRE update (mixing, time-step control, then one velocity-Verlet step)."""
     v, f = state.v, state.force
     dt, alpha, n_pos = state.dt, state.alpha, state.n_pos
     power = float(np.vdot(f, v))
     if power > 0:
-        fnorm = np.linalg.norm(f)
+        fnorm = float(np.linalg.norm(f))
         v = (1 - alpha) * v + alpha * np.linalg.norm(v) / max(fnorm, 1e-300) * f
         if n_pos > params.n_min:
             dt = min(dt * params.f_inc, dt_max)
@@ -96,7 +101,7 @@ def fire_step(energy, state: FireState, params: FireParams, dt_max: float, fixed
 
 
 def fire_minimize(
-    energy,
+    energy: EnergyTerm,
     x0: np.ndarray,
     force_tol: float,
     max_steps: int = 200_000,
@@ -115,8 +120,9 @@ def fire_minimize(
     steps, message = 0, "converged"
     fmax = max_node_force(state.force)
     while fmax >= force_tol:
-        message = stop_reason(fmax, steps, max_steps, start, max_time, "max_steps")
-        if message:
+        reason = stop_reason(fmax, steps, max_steps, start, max_time, "max_steps")
+        if reason:
+            message = reason
             break
         state = fire_step(energy, state, params, dt_max, fixed)
         steps += 1

@@ -187,13 +187,14 @@ class Cholesky:
             self._layout = _LowerPattern(n, np.unique(keys))
             pos = self._layout.covers(keys)
             self._matrix, self._symbolic = None, None
-        vals = self._layout.values(pos, h.blocks)
-        diag = vals[self._layout.diagonal]
+        lay = self._layout
+        assert lay is not None and pos is not None
+        vals = lay.values(pos, h.blocks)
+        diag = vals[lay.diagonal]
         scale = float(np.mean(np.abs(diag))) or 1.0
         mu = relative_shift * scale
-        vals[self._layout.diagonal] += mu
+        vals[lay.diagonal] += mu
         if fixed is not None:
-            lay = self._layout
             vals[fixed[lay.rows] | fixed[lay.cols]] = 0.0
             vals[lay.diagonal[fixed[lay.rows[lay.diagonal]]]] = scale
         self._numeric(vals)
@@ -202,6 +203,7 @@ class Cholesky:
     def _numeric(self, vals: np.ndarray) -> None:
         self.n_factorizations += 1
         layout = self._layout
+        assert layout is not None
         if self._matrix is None:
             size = 3 * layout.n_nodes
             self._matrix = cvxopt.spmatrix(

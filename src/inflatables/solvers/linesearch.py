@@ -4,12 +4,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..contracts import EnergyTerm
 from .result import max_node_force
 
 NOISE = 1e-10
 
 
-def backtrack(energy, x, e, fmax, d, slope, fixed=None, armijo=1e-4, alpha=1.0, min_alpha=1e-8):
+def backtrack(
+    energy: EnergyTerm, x, e, fmax, d, slope, fixed=None, armijo=1e-4, alpha=1.0, min_alpha=1e-8
+):
     """Armijo backtracking along ``d`` from ``x`` (energy ``e``, largest force ``fmax``).
 
     ``slope`` is g . d < 0. Near convergence energy differences drop below round-off;

@@ -4,17 +4,18 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..contracts import EnergyTerm
 from .fire import fire_minimize
 from .linear import Cholesky
 from .newton import newton_minimize
-from .quasi_newton import quasi_newton_minimize
+from .quasi_newton import SecantMemory, quasi_newton_minimize
 from .result import MinimizeResult
 
 METHODS = ("quasi-newton", "newton", "fire")
 
 
 def minimize(
-    energy,
+    energy: EnergyTerm,
     x0: np.ndarray,
     method: str,
     force_tol: float,
@@ -23,7 +24,7 @@ def minimize(
     max_iterations: int | None = None,
     fixed: np.ndarray | None = None,
     max_step: float = np.inf,
-    secants=None,
+    secants: SecantMemory | None = None,
     reuse_base: bool = False,
 ) -> MinimizeResult:
     """Dispatch to :func:`quasi_newton_minimize`, :func:`newton_minimize` or

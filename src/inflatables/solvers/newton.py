@@ -21,6 +21,7 @@ import time
 
 import numpy as np
 
+from ..contracts import EnergyTerm
 from .linear import Cholesky, NotPositiveDefinite
 from .linesearch import backtrack, step_cap
 from .result import MinimizeResult, max_node_force, stop_reason
@@ -30,7 +31,7 @@ STALL = 25
 
 
 def newton_minimize(
-    energy,
+    energy: EnergyTerm,
     x0: np.ndarray,
     force_tol: float,
     max_iter: int = 200,
@@ -67,8 +68,9 @@ def newton_minimize(
                 f"(at {fmax:.3e} N: a nearly singular Hessian, or a tolerance below round-off)"
             )
             break
-        message = stop_reason(fmax, it, max_iter, start, max_time, "max_iter")
-        if message:
+        reason = stop_reason(fmax, it, max_iter, start, max_time, "max_iter")
+        if reason:
+            message = reason
             break
         it += 1
         t0 = time.perf_counter()

@@ -22,6 +22,7 @@ import time
 import numba
 import numpy as np
 
+from ..contracts import EnergyTerm
 from .linear import Cholesky, NotPositiveDefinite
 from .linesearch import backtrack, step_cap
 from .result import MinimizeResult, max_node_force, stop_reason
@@ -87,7 +88,7 @@ class SecantMemory:
 
 
 def quasi_newton_minimize(
-    energy,
+    energy: EnergyTerm,
     x0: np.ndarray,
     force_tol: float,
     max_iter: int = 5000,
@@ -138,13 +139,14 @@ def quasi_newton_minimize(
         since_refresh, f_at_refresh = 0, fmax
         f_start, exact_tried = fmax, exact_after is None
         while fmax >= force_tol:
-            message = stop_reason(fmax, it, max_iter, start, max_time, "max_iter")
-            if message:
+            reason = stop_reason(fmax, it, max_iter, start, max_time, "max_iter")
+            if reason:
+                message = reason
                 break
             if since_refresh >= refresh_after and fmax > 1e-3 * f_at_refresh:
                 run.refresh(x)  # progress stalled: a fresh base at the current point
                 since_refresh, f_at_refresh = 0, fmax
-            if not exact_tried and fmax < exact_after * f_start:
+            if not exact_tried and exact_after is not None and fmax < exact_after * f_start:
                 exact_tried = True
                 run.stats["exact_base"] = run.try_exact(x)
             it += 1
@@ -190,10 +192,12 @@ def quasi_newton_minimize(
 class _QuasiNewton:
     """State of one quasi-Newton run: the energy, the factorised base and the memory."""
 
-    def __init__(self, energy, linear: Cholesky, shift: float, memory: SecantMemory, fixed=None):
+    def __init__(
+        self, energy: EnergyTerm, linear: Cholesky, shift: float, memory: SecantMemory, fixed=None
+    ):
         self.energy, self.linear, self.shift, self.memory = energy, linear, shift, memory
-        self.fixed = None if fixed is None else np.asarray(fixed, dtype=bool)
-        self.flat_fixed = None if fixed is None else self.fixed.ravel()
+        mask = None if fixed is None else np.asarray(fixed, dtype=bool)
+        self.fixed, self.flat_fixed = mask, None if mask is None else mask.ravel()
         self.base = "projected"
         self.stats = {"factorizations": 0, "evaluations": 1, "refreshes": 0, "t_factor": 0.0}
 

@@ -18,6 +18,7 @@ import pkgutil
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -35,7 +36,7 @@ class StudyRun:
     cases: list[Case]
     results: list[dict]
     cached: list[bool]
-    measured: object | None
+    measured: Any
     quick: bool = False
     trials: int | None = None
 

@@ -29,9 +29,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+from ..contracts import ParticleModel
 from ..geometry import TypeI
 from ..materials import PRESETS
 from ..models.continuum import ContinuumModel
@@ -65,8 +67,8 @@ class PaperCase:
     def of(cls, case: Case) -> PaperCase:
         """The paper case a tagged case stands for."""
         tags = dict(case.tags)
-        return cls(tags["group"], tags["variant"], tags["r_over_t"], tags["t_mm"],
-                   tags["trial"], case)  # fmt: skip
+        return cls(str(tags["group"]), str(tags["variant"]), float(tags["r_over_t"]),
+                   float(tags["t_mm"]), int(tags["trial"]), case)  # fmt: skip
 
 
 def _tagged(case: Case, group: str, variant: str, r_over_t: float, t: float,
@@ -78,9 +80,9 @@ def _tagged(case: Case, group: str, variant: str, r_over_t: float, t: float,
     return PaperCase(group, variant, r_over_t, t, trial, replace(case, tags=tags))
 
 
-def variants() -> dict[str, tuple]:
+def variants() -> dict[str, tuple[ParticleModel, dict]]:
     """variant name -> (model, TypeI geometry options)."""
-    out = {
+    out: dict[str, tuple[ParticleModel, dict]] = {
         "neo-hookean": (ContinuumModel(material=PRESETS["paper-neo-hookean"]), PAPER_GEOMETRY),
         "yeoh": (ContinuumModel(), {}),
     }
@@ -151,7 +153,7 @@ def curves(paper_cases: list[PaperCase], results: list[dict]) -> dict[tuple, dic
         }
         ratio = tab["k_N_per_mm"] / tab["k_N_per_mm"][:, :1]
         ddof = 1 if len(rs) > 1 else 0
-        curve = {"pressure_kPa": np.asarray(rs[0]["table"]["pressure_kPa"][:n])}
+        curve: dict[str, Any] = {"pressure_kPa": np.asarray(rs[0]["table"]["pressure_kPa"][:n])}
         for name, values in (
             ("k_N_per_mm", tab["k_N_per_mm"]),
             ("k_over_k0", ratio),
@@ -179,7 +181,7 @@ def agreement_table(curves_by_key: dict[tuple, dict], measured: dict) -> dict[st
     gets NaN measures, not numbers over part of the range."""
     from ..experiments import agreement
 
-    rows = {
+    rows: dict[str, list] = {
         c: []
         for c in (
             "model",
@@ -319,7 +321,9 @@ def _results_rows(paper_cases, results):
         "top1_strain",
         "top1_strain_by_volume",
     )
-    rows = {c: [] for c in ("case", "group", "model", "r_over_t", "t_mm", "trial", *cols)}
+    rows: dict[str, list] = {
+        c: [] for c in ("case", "group", "model", "r_over_t", "t_mm", "trial", *cols)
+    }
     for pc, r in zip(paper_cases, results, strict=True):
         if "failed" in r:
             continue
@@ -350,7 +354,7 @@ def _curve_rows(curves):
         "top1_strain_std",
         "top1_strain_by_volume",
     )
-    rows = {c: [] for c in ("group", "model", "r_over_t", "t_mm", "trials", *cols)}
+    rows: dict[str, list] = {c: [] for c in ("group", "model", "r_over_t", "t_mm", "trials", *cols)}
     for (group, variant, rt, t), c in curves.items():
         for i in range(len(c["pressure_kPa"])):
             for col, v in (

@@ -30,6 +30,7 @@ import numpy as np
 
 from ..elements import triangle_rule, triangle_shape
 from ..energy import BlockHessian
+from ..mesh import Mesh
 
 
 @dataclass(frozen=True, eq=False)
@@ -62,7 +63,15 @@ class FlatPlates:
 
     # -- state changes ---------------------------------------------------------------------
     def moved(self, left: float | None, right: float) -> FlatPlates:
-        return replace(self, left=None if self.left is None else float(left), right=float(right))
+        if self.left is not None and left is None:
+            raise ValueError("the left plate is simulated: give its position")
+        return replace(self, left=None if left is None else float(left), right=float(right))
+
+    def _history(self) -> tuple[np.ndarray, np.ndarray]:
+        """The anchors (F, Q, 2) and the lagged pressure (F, Q) of the current step."""
+        if self.anchors is None or self.lag_pressure is None:
+            raise RuntimeError("flat plates: call with_anchors(x) before a compression step")
+        return self.anchors, self.lag_pressure
 
     def points(self, x: np.ndarray) -> np.ndarray:
         """Positions (F, Q, 3) of the contact quadrature points."""
@@ -94,7 +103,7 @@ class FlatPlates:
         d, _ = self._penetration(self.points(x))
         new = self.normal_stiffness * d
         if weight != 1.0:
-            new = weight * new + (1.0 - weight) * self.lag_pressure
+            new = weight * new + (1.0 - weight) * self._history()[1]
         return replace(self, lag_pressure=new)
 
     def lag_change(self, x: np.ndarray) -> float:
@@ -105,18 +114,18 @@ class FlatPlates:
         d, _ = self._penetration(self.points(x))
         new = self.normal_stiffness * d
         scale = max(float(np.max(new)), 1e-300)
-        return float(np.max(np.abs(new - self.lag_pressure))) / scale
+        return float(np.max(np.abs(new - self._history()[1]))) / scale
 
     def committed(self, x: np.ndarray) -> FlatPlates:
         """End of a converged step: return mapping of the anchors (stick / slip / free)."""
         p = self.points(x)
         d, _ = self._penetration(p)
         t = p[..., 1:]
-        anchors = self.anchors.copy()
+        anchors, lag_pressure = (a.copy() for a in self._history())
         tau_c = self._slip_limit()
         s = t - anchors
         norm = np.linalg.norm(s, axis=-1)
-        slip = (self.tangential_stiffness * norm > tau_c) & (self.lag_pressure > 0)
+        slip = (self.tangential_stiffness * norm > tau_c) & (lag_pressure > 0)
         excess = np.where(slip, norm - tau_c / self.tangential_stiffness, 0.0)
         anchors += np.where(
             slip[..., None], excess[..., None] * s / np.maximum(norm, 1e-300)[..., None], 0.0
@@ -126,9 +135,10 @@ class FlatPlates:
         return replace(self, anchors=anchors, lag_pressure=self.normal_stiffness * d)
 
     def _slip_limit(self) -> np.ndarray:
+        lag_pressure = self._history()[1]
         if np.isinf(self.mu):
-            return np.full(self.lag_pressure.shape, np.inf)
-        return self.mu * self.lag_pressure
+            return np.full(lag_pressure.shape, np.inf)
+        return self.mu * lag_pressure
 
     # -- energy ---------------------------------------------------------------------------
     def _terms(self, x: np.ndarray, second: bool):
@@ -140,12 +150,13 @@ class FlatPlates:
         gq = np.zeros(p.shape)  # dE/dp at each point (F, Q, 3)
         gq[..., 0] = w * kn * d * sign
         hq = np.zeros(p.shape + (3,)) if second else None
-        if second:
+        if hq is not None:
             hq[..., 0, 0] = w * kn * (d > 0)
         if self.mu > 0 and self.anchors is not None:
-            active = self.lag_pressure > 0
+            anchors, lag_pressure = self._history()
+            active = lag_pressure > 0
             tau_c = self._slip_limit()
-            s = p[..., 1:] - self.anchors
+            s = p[..., 1:] - anchors
             norm = np.linalg.norm(s, axis=-1)
             stick = active & (kt * norm <= tau_c)
             slip = active & ~stick
@@ -157,7 +168,7 @@ class FlatPlates:
                 slip[..., None], tc[..., None] * s / safe[..., None], 0.0
             )
             gq[..., 1:] += w[..., None] * gt
-            if second:
+            if hq is not None:
                 eye = np.eye(2)
                 n = s / safe[..., None]
                 ht = np.where(stick[..., None, None], kt * eye, 0.0) + np.where(
@@ -210,7 +221,7 @@ class FlatPlates:
 
 
 def flat_plates(
-    mesh,
+    mesh: Mesh,
     normal_stiffness: float,
     mu: float = 0.15,
     tangential_stiffness: float | None = None,

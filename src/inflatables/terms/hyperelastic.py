@@ -35,6 +35,7 @@ import numpy as np
 from ..elements import reference_gradients
 from ..energy import BlockHessian
 from ..materials import Material
+from ..mesh import Mesh
 
 #: Relative gap of two eigenvalues of Cbar below which the divided difference of the
 #: stretch laws' spectral derivative is replaced by the mean second derivative (the
@@ -415,7 +416,7 @@ class Hyperelastic:
         return BlockHessian(self.n_nodes, rows, cols, blocks.reshape(m * n * n, 3, 3))
 
 
-def hyperelastic(mesh, material: Material, degree: int | None = None) -> Hyperelastic:
+def hyperelastic(mesh: Mesh, material: Material, degree: int | None = None) -> Hyperelastic:
     """The hyperelastic energy of ``mesh`` (4- or 10-node tetrahedra) for ``material``."""
     cells = np.ascontiguousarray(mesh.tets)
     degree = degree if degree is not None else (2 if cells.shape[1] == 10 else 1)

@@ -14,12 +14,13 @@ is the derivative of V at the current positions.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..elements import triangle_rule, triangle_shape
 from ..energy import BlockHessian, mirrored_hessian, scatter_nodes
+from ..mesh import Mesh
 
 
 def _skew(v: np.ndarray) -> np.ndarray:
@@ -85,6 +86,8 @@ class QuadraticCavityVolume:
 
     n_nodes: int
     faces: np.ndarray
+    _m: np.ndarray = field(init=False, repr=False)  # (3, Q, 6) N, dN/dxi, dN/deta
+    _w: np.ndarray = field(init=False, repr=False)  # (Q,) weights / 3
 
     def __post_init__(self) -> None:
         pts, w = triangle_rule(4)
@@ -152,7 +155,7 @@ class PressureLoad:
         return self.volume.hessian(x).scaled(-self.pressure)
 
 
-def cavity_volume(mesh) -> CavityVolume | QuadraticCavityVolume:
+def cavity_volume(mesh: Mesh) -> CavityVolume | QuadraticCavityVolume:
     """The cavity volume functional of a mesh's tagged cavity surface (3- or 6-node faces).
 
     For a reduced (symmetric) mesh this is the volume of the part of the cavity it holds.

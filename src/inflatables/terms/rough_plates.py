@@ -229,6 +229,7 @@ def rough_plates(
     if node_weights is not None and np.shape(node_weights) != (n_nodes,):
         raise ValueError(f"node_weights: need one weight per node ({n_nodes},)")
     return RoughPlates(
-        n_nodes, float(diameter), float(u_p), left, right, tuple(offset), tuple(half_extent),
+        n_nodes, float(diameter), float(u_p), left, right,
+        (float(offset[0]), float(offset[1])), (float(half_extent[0]), float(half_extent[1])),
         bool(mirrored), None if node_weights is None else np.asarray(node_weights, dtype=float),
     )  # fmt: skip
