@@ -1,6 +1,6 @@
 """Benchmark: one full k(p) curve of a type I particle with FIRE, Newton and quasi-Newton.
 
-Issue 2's figure: r/t = 0, a = 0, the paper's mesh (1 mm), 11 pressures 0..1 psi, every
+The spring network's speed: r/t = 0, a = 0, the paper's mesh (1 mm), 11 pressures 0..1 psi, every
 equilibrium to |F| < 1e-12 u_l/<l0>. All methods run in this process on the same mesh;
 the script prints iterations, wall time, the speed ratios against FIRE, peak memory,
 where the time goes, and whether each method lands on FIRE's k(p) (within 0.5%).

@@ -1,4 +1,4 @@
-"""The spring network as an elastic solid: E and nu measured on blocks (issue 2).
+"""The spring network as an elastic solid: E and nu measured on blocks.
 
 A central-force network under small strain should behave as an isotropic solid with
 Poisson's ratio near 1/4. For each spring construction and mesh size this prints the

@@ -1,11 +1,11 @@
 """Benchmark: one type II k(p) curve with each model, on all local cores.
 
-Issue 5's figure: particle A of the authors' key (r/t = 1.5, Ra/t = 6, R/t = 10, H/t = 5,
-t = 2 mm: R = 20 mm, H = 10 mm), the continuum model (default Ecoflex Yeoh reading) and the
-spring network (a = 0, calibrated to the same 87 kPa), the pressures and mesh of the
-``type-ii-paper`` study unless given. The compression sweeps of the pressures run in
-``--jobs`` processes (the CLI default). Prints wall time, CPU time, DOFs, equilibria,
-Newton/quasi-Newton iterations and k/k0 per pressure.
+The type II model's cost and convergence: particle A of the authors' key (r/t = 1.5, Ra/t =
+6, R/t = 10, H/t = 5, t = 2 mm: R = 20 mm, H = 10 mm), the continuum model (default Ecoflex
+Yeoh reading) and the spring network (a = 0, calibrated to the same 87 kPa), the pressures
+and mesh of the ``type-ii-paper`` study unless given. The compression sweeps of the
+pressures run in ``--jobs`` processes (the CLI default). Prints wall time, CPU time, DOFs,
+equilibria, Newton/quasi-Newton iterations and k/k0 per pressure.
 
     .venv/bin/python benchmarks/bench_type_ii.py [--label A] [--mesh-size 2]
         [--pressures 0:1:5psi] [--jobs 2] [--models continuum,springs]

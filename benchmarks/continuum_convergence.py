@@ -1,6 +1,6 @@
 """Convergence of the continuum model's k in the mesh, the bulk modulus and the contact penalty.
 
-Issue 3's evidence that the numbers do not depend on the discretisation parameters:
+The evidence (docs/model.md) that the numbers do not depend on the discretisation parameters:
 
 - mesh: k0 and k at 1 psi for r/t = 0 and 2 at three (or more) mesh sizes, with the
   top-1% strain at 1 psi counted per element and weighted by element volume;

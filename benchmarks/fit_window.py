@@ -2,8 +2,8 @@
 
 Reads ``force_displacement.csv`` of an ``inflatables simulate`` run and refits k at each
 pressure four ways: free intercept or through the origin, over closures up to 2 mm (our
-default: the experiments' "slope up to 2 mm") or up to 1.75 mm (the CalculiX study of
-issue 3).
+default: the experiments' "slope up to 2 mm") or up to 1.75 mm (the window of a CalculiX
+model of the same particle, docs/model.md).
 
     .venv/bin/python benchmarks/fit_window.py RESULTS_DIR [RESULTS_DIR ...]
 """

@@ -1,6 +1,6 @@
 """Which reading of the paper's continuum model reproduces the type I experiments?
 
-Issue 3's study. A *reading* fixes what the paper leaves open or states loosely: the
+The study of docs/readings.md. A *reading* fixes what the paper leaves open or states loosely: the
 material law and constants, the cavity corner (uniform wall or a cavity fillet equal to
 the outer one), the cap thickness, the friction coefficient. Each reading is run for the
 four measured particles (r/t = 0, 0.5, 1, 2) and compared with ../shared/reference:

@@ -26,7 +26,7 @@ def test_block_modulus_of_the_paper_network():
     # a central-force network is a Cauchy solid: nu near 1/4 (non-affine relaxation lowers it)
     assert 0.20 < test.poisson_ratio < 0.26
     unique = network_block_test("unique", 1.0)
-    assert 15 < unique.youngs_modulus * 0.018 * 1e3 < 30  # the issue's ~26 kPa (affine)
+    assert 15 < unique.youngs_modulus * 0.018 * 1e3 < 30  # ~26 kPa (affine)
 
 
 def test_block_modulus_scales_as_inverse_volume_per_spring():

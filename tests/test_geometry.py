@@ -82,7 +82,7 @@ def test_solid_volume():
 
 
 def test_cap_thickness_and_cavity_corner_readings():
-    """The two readings issue 3 studies: caps of their own thickness, and a cavity corner
+    """The two readings docs/readings.md studies: caps of their own thickness, and a cavity corner
     rounded with the outer fillet's radius (capped by the cavity's half-height)."""
     thin = TypeI(cap_thickness=1.0)
     assert math.isclose(thin.cavity_volume(), math.pi * 8**2 * 8)  # half-height 5 - 1 mm

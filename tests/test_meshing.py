@@ -11,9 +11,9 @@ from inflatables.meshing import MeshingError, mesh_particle
 from inflatables.verification import mesh_block
 
 
-def test_default_mesh_counts_match_the_issue(default_mesh):
+def test_default_mesh_counts(default_mesh):
     c = default_mesh.counts()
-    # issue 2 measured ~3000 nodes, 11000 tetrahedra, 16700 unique edges at 1 mm
+    # measured with gmsh 4.11-4.15: ~3000 nodes, 11000 tetrahedra, 16700 unique edges at 1 mm
     assert 2800 < c["nodes"] < 3300
     assert 10000 < c["tetrahedra"] < 12500
     assert 15500 < c["unique_edges"] < 18000

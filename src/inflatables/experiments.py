@@ -13,7 +13,7 @@ data rows included, are comments) and ``particle_label-key.txt`` (label, r/t, Ra
 H/t, with trailing ``#`` comments such as ``#scale 1.25x``): :func:`load_label_key`,
 :func:`load_type_ii_curve` and :func:`load_type_ii`.
 
-:func:`agreement` is README erratum 4 made explicit: the RMS difference of k/k0 and the
+:func:`agreement` is docs/errata.md, 4, made explicit: the RMS difference of k/k0 and the
 RMS relative error of k between a model curve and a measured one, over the measured
 pressures (the model interpolated linearly in p where it was not run at them).
 """

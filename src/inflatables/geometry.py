@@ -4,11 +4,11 @@ A type I particle (paper Sec. II A) is a closed hollow cylinder: height ``H`` al
 axis z, outer radius ``R``, wall thickness ``t`` and an outer corner (fillet) radius ``r``
 where the flat end meets the side wall. All lengths are in mm.
 
-The paper does not say how the cavity corner is shaped (README erratum 5). The cavity is
+The paper does not say how the cavity corner is shaped (docs/errata.md, 5). The cavity is
 a cylinder of radius ``R - t`` and height ``H - 2t``; by default its corner is rounded
 with the outer fillet's radius, ``min(r, R - t, H/2 - t)`` (``cavity_corner =
 "same-radius"``, a mould core filleted like the mould), the reading that best reproduces
-the measured k(p) (issue 3, README "Which reading of the paper"). The uniform-wall
+the measured k(p) (docs/readings.md). The uniform-wall
 reading, the inward offset with corner ``max(r - t, 0)``, is ``cavity_corner =
 "offset"``; ``cavity_fillet_radius`` sets any radius, and ``cap_thickness`` end caps
 thicker or thinner than the side wall.
@@ -217,7 +217,7 @@ class TypeI(_Cylinder):
         filleted with the same tool; the corner wall is thicker than t); ``"offset"``, the
         uniform-wall reading ``max(r - t, 0)`` (the cavity is the inward offset).
     cap_thickness : thickness of the flat top and bottom walls; ``None`` means t (the
-        paper's single "wall thickness"). A reading studied in issue 3: the particles are
+        paper's single "wall thickness"). A reading of docs/readings.md: the particles are
         moulded as two halves, and the paper never states the caps' thickness.
     """
 

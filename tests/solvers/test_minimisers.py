@@ -96,7 +96,7 @@ def test_fire_newton_and_quasi_newton_reach_the_same_inflated_state(coarse_mesh,
 
 @pytest.mark.slow
 def test_methods_agree_on_a_compression_step_from_the_same_start(paper_particle, default_mesh):
-    """At the paper's resolution all three land on FIRE's state (issue 2's 0.5% check).
+    """At the paper's resolution all three land on FIRE's state (within 0.5%).
 
     On coarse meshes (d_s = 0.75 <l0> of 1.5 mm) the rough lattice has neighbouring minima
     a Newton step can reach and FIRE does not; the protocol is meant for <l0> ~ 1 mm.

@@ -61,9 +61,9 @@ def test_report_figures_and_tables_are_written(quick_run):
 
 
 def test_quick_physics(quick_run):
-    """The regression value of k0 (neo-Hookean, r/t = 0, 2 mm mesh: 0.3024 N/mm, issue
-    3's convergence table), the signs of dk/dp the paper reports, and k proportional to
-    size at fixed ratios."""
+    """The regression value of k0 (neo-Hookean, r/t = 0, 2 mm mesh: 0.3024 N/mm, the 2 mm
+    row of the convergence table in docs/model.md), the signs of dk/dp the paper reports,
+    and k proportional to size at fixed ratios."""
     rows = read_csv(quick_run / "out" / "curves.csv")
 
     def curve(group, model, rt, t=2.0):
@@ -97,7 +97,7 @@ def test_agreement_table(quick_run):
     }  # fmt: skip
     by = {(r["model"], float(r["r_over_t"])): r for r in rows}
     # the paper's neo-Hookean C10 = 30 kPa is about twice as stiff as the particles at
-    # r/t = 0 (issue 3); the Ecoflex Yeoh reading is within 10%
+    # r/t = 0 (docs/readings.md); the Ecoflex Yeoh reading is within 10%
     assert float(by["neo-hookean", 0.0]["k0_ratio"]) == pytest.approx(2.15, rel=0.05)
     assert float(by["yeoh", 0.0]["k0_ratio"]) == pytest.approx(1.0, abs=0.1)
     assert all(0 < float(r["rms_k_over_k0"]) < 0.2 for r in rows)

@@ -6,7 +6,7 @@ With the cavity triangles oriented out of the cavity (see :mod:`inflatables.mesh
 
 exact for the polyhedral cavity. Its gradient on node a is (1/6) sum_f x_b x x_c; for a
 closed surface this equals the paper's Eq. 6, p A_f split evenly on the three nodes of
-each triangle (README erratum 7), so the load is conservative and the whole problem is
+each triangle (docs/errata.md, 7), so the load is conservative and the whole problem is
 a minimisation of U_elastic + U_contact - p V. The pressure p is in MPa, V in mm^3 and
 the energy in N*mm. The load follows the deforming surface (a follower load) because it
 is the derivative of V at the current positions.

@@ -3,7 +3,7 @@
 Each plate is a square lattice of spheres of diameter d_s with spacing d_s in a plane
 x = const (the plates move along x, perpendicular to the cylinder axis z). Every mesh
 node carries a sphere of the same diameter. A node and a plate sphere at distance r
-interact only while they overlap (README erratum 2: the Heaviside factor is
+interact only while they overlap (docs/errata.md, 2: the Heaviside factor is
 Theta(1 - r/d_s), purely repulsive):
 
     U = (u_p / 2) (r / d_s - 1)^2   for r < d_s,   0 otherwise.

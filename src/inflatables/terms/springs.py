@@ -6,7 +6,7 @@ Each spring i between nodes with rest length l0 and stretch lambda = l / l0 stor
         = (u_l / 2) (lambda - 1)^2 [ a + (1 - a) / lambda ],
 
 so d^2U/dlambda^2 = u_l (a + (1 - a) / lambda^3) (Eq. 7): a = 1 is a linear spring,
-a < 1 softens in tension. u_l is in N*mm (README erratum 1: the paper's "0.018 J" is
+a < 1 softens in tension. u_l is in N*mm (docs/errata.md, 1: the paper's "0.018 J" is
 0.018 N*mm).
 
 How springs are built from tetrahedra the paper leaves open, and it sets the modulus:

@@ -1,0 +1,56 @@
+"""The results schema guards the study cache (CONTRIBUTING.md): a case computed under another
+schema is recomputed, and results that move without a bump of the schema fail here."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from inflatables import study
+from inflatables.geometry import TypeI
+from inflatables.models.continuum import ContinuumModel
+from inflatables.models.network import SpringModel
+from inflatables.study import Case, in_cache, run_study
+
+#: k (N/mm) at 0 and 2 kPa of REFERENCE_CASES under each results schema. When a change
+#: moves them, bump RESULTS_SCHEMA, add the new values here and a line to CHANGELOG.md.
+RECORDED = {
+    1: {
+        "springs": [0.042735632283244396, 0.030134822304284676],
+        "continuum": [0.07322157314155801, 0.07848208844831595],
+    },
+}
+REFERENCE_CASES = {
+    "springs": Case(TypeI.from_ratios(r_over_t=0.0), SpringModel(a=0.0), (0.0, 2.0),
+                    mesh_size=2.0, seed=1),
+    "continuum": Case(TypeI.from_ratios(r_over_t=2.0), ContinuumModel(), (0.0, 2.0),
+                      mesh_size=2.0),
+}  # fmt: skip
+
+
+def test_recorded_results_belong_to_the_current_schema(tmp_path):
+    assert study.RESULTS_SCHEMA in RECORDED, (
+        f"RESULTS_SCHEMA = {study.RESULTS_SCHEMA} has no recorded values: record them"
+    )
+    results = run_study(list(REFERENCE_CASES.values()), tmp_path / "cache", jobs=1)
+    for name, result in zip(REFERENCE_CASES, results, strict=True):
+        k = result["table"]["k_N_per_mm"]
+        assert np.allclose(k, RECORDED[study.RESULTS_SCHEMA][name], rtol=1e-9, atol=0), (
+            f"{name}: k = {k} N/mm moved from the values recorded for results schema "
+            f"{study.RESULTS_SCHEMA}: bump RESULTS_SCHEMA (CONTRIBUTING.md)"
+        )
+
+
+def test_a_case_under_another_schema_is_recomputed_not_served(tmp_path, monkeypatch):
+    case = REFERENCE_CASES["springs"]
+    cache = tmp_path / "cache"
+    first = run_study([case], cache)[0]
+    old = cache / f"{case.key()}.json"
+    stamp = old.stat().st_mtime_ns
+    monkeypatch.setattr(study, "RESULTS_SCHEMA", study.RESULTS_SCHEMA + 1)
+    assert not (cache / f"{case.key()}.json").exists()
+    assert in_cache([case], cache) == [False]
+    second = run_study([case], cache)[0]
+    assert second["inputs"]["results_schema"] == first["inputs"]["results_schema"] + 1
+    assert len(list(cache.glob("*.json"))) == 2 and old.stat().st_mtime_ns == stamp
+    assert second["table"]["k_N_per_mm"] == pytest.approx(first["table"]["k_N_per_mm"])
