@@ -69,7 +69,7 @@ def test_k_is_proportional_to_size_at_fixed_ratios(paper_particle, coarse_mesh):
 
 def test_pressure_beyond_the_limit_is_an_error(paper_particle, coarse_mesh):
     # one spring per unique edge on a 2 mm mesh: Y ~ 3 kPa, cannot hold 1 psi
-    model = SpringModel(a=0.0, construction="unique")
+    model = SpringModel(a=0.0, u_l=0.018, construction="unique")  # the literal u_l
     with pytest.raises(PressureLimitError, match="cannot be held"):
         run_curve(
             paper_particle,

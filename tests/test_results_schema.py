@@ -19,6 +19,10 @@ RECORDED = {
         "springs": [0.042735632283244396, 0.030134822304284676],
         "continuum": [0.07322157314155801, 0.07848208844831595],
     },
+    2: {  # the network's modulus is 180 kPa on every mesh by default (was u_l = 0.018 N mm)
+        "springs": [0.2142384733149474, 0.18712610391745138],
+        "continuum": [0.07322157314155801, 0.07848208844831595],
+    },
 }
 REFERENCE_CASES = {
     "springs": Case(TypeI.from_ratios(r_over_t=0.0), SpringModel(a=0.0), (0.0, 2.0),

@@ -95,7 +95,8 @@ def test_type_ii_options_are_checked(tmp_path, capsys):
     code = main(
         ["simulate", "--particle", "II", "--Ra-over-t", "9.5", "--out", str(tmp_path / "y")]
     )
-    assert code == 2 and "pillar_radius Ra = 19 mm" in capsys.readouterr().err
+    err = capsys.readouterr().err  # names the option as typed, and the allowed range
+    assert code == 2 and "--Ra-over-t 9.5" in err and "Ra/t < R/t - 1 = 9" in err
 
 
 def test_small_fillets_on_coarse_quadratic_meshes_are_remeshed_valid():

@@ -33,13 +33,17 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"inflatables {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     for name, module in COMMANDS.items():
-        module.add_args(sub.add_parser(name, help=module.HELP, description=module.__doc__))
+        module.add_args(sub.add_parser(name, help=module.HELP, description=module.__doc__,
+                                       usage=module.USAGE))  # fmt: skip
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help, or an option argparse refused (it printed why)
+        return int(exc.code or 0)
     return COMMANDS[args.command].run(args)
 
 

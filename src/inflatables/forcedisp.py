@@ -54,34 +54,68 @@ def _line(d: np.ndarray, f: np.ndarray) -> tuple[float, float, float]:
     return float(coef[0]), float(coef[1]), float(r @ r / len(f))
 
 
+def _hinge(d: np.ndarray, f: np.ndarray, window: float) -> tuple[float, float, float]:
+    """Best hinge fit of the whole record: (d_c, the fitted rise from d_c to the end of the
+    record in N, the RMS residual in N)."""
+    best, best_c, rise = np.inf, float(d[0]), 0.0
+    for c in d:
+        if np.count_nonzero((d > c) & (d <= c + window + 1e-12)) < MIN_POINTS:
+            break
+        hinge = np.maximum(d - c, 0.0)
+        a = np.c_[hinge, hinge**2, np.ones_like(hinge)]
+        coef, *_ = np.linalg.lstsq(a, f, rcond=None)
+        r = f - a @ coef
+        msr = float(r @ r) / len(r)
+        if msr < best:
+            s = float(d[-1] - c)
+            best, best_c, rise = msr, float(c), float(coef[0] * s + coef[1] * s * s)
+    return best_c, rise, float(np.sqrt(best)) if np.isfinite(best) else 0.0
+
+
 def contact_point(d: np.ndarray, f: np.ndarray, window: float = 2.0) -> float:
     """Displacement (mm) where the force starts to rise (hinge fit, see module doc).
 
-    If the curve has no flat part (the test started in contact) this is its first point.
+    Each candidate d_c (a sample with at least ``MIN_POINTS`` samples in the ``window`` mm
+    after it) is scored by the hinge model fitted to the *whole* record, so that a
+    candidate whose window holds only the flat lead-in cannot win by fitting nothing. If
+    the curve has no flat part (the test started in contact) this is its first point.
     """
-    best, best_c = np.inf, float(d[0])
-    for c in d:
-        use = d <= c + window
-        if np.count_nonzero(d[use] > c) < MIN_POINTS:
-            break
-        hinge = np.maximum(d[use] - c, 0.0)
-        a = np.c_[hinge, hinge**2, np.ones_like(hinge)]
-        coef, *_ = np.linalg.lstsq(a, f[use], rcond=None)
-        r = f[use] - a @ coef
-        msr = float(r @ r) / len(r)
-        if msr < best:
-            best, best_c = msr, float(c)
-    return best_c
+    return _hinge(np.asarray(d, dtype=float), np.asarray(f, dtype=float), window)[0]
+
+
+#: The force must rise by this many times its noise over the fit window to count as contact.
+CONTACT_SIGNAL = 10.0
 
 
 def fit_test(
     d: np.ndarray, f: np.ndarray, window: float = 2.0, detect_contact: bool = True
 ) -> tuple[float, float, float, int, float]:
-    """(contact d_c, k, intercept, points, RMS residual) of one test; d in mm, f in N."""
+    """(contact d_c, k, intercept, points, RMS residual) of one test; d in mm, f in N.
+
+    Raises ValueError when the record cannot give k: fewer than ``window`` mm of it follow
+    the contact (a shorter window would bias k on a convex curve: choose it explicitly),
+    too few points, or no contact (the force does not rise above its noise).
+    """
     d, f = np.asarray(d, dtype=float), np.asarray(f, dtype=float)
     if not (window > 0):
         raise ValueError(f"window = {window!r} mm: must be > 0 mm")
-    c = contact_point(d, f, window) if detect_contact else 0.0
+    if detect_contact:
+        c, rise, noise = _hinge(d, f, window)
+        if not rise > CONTACT_SIGNAL * noise:
+            raise ValueError(
+                f"no contact: the force does not rise above its noise (the best fit rises by "
+                f"{rise:.3g} N, the noise is {noise:.2g} N rms); the plate does not seem to "
+                "load the sample"
+            )
+    else:
+        c = 0.0
+    spacing = float(np.median(np.diff(d))) if len(d) > 1 else 0.0
+    follows = float(d[-1] - c)
+    if follows < window - spacing:
+        raise ValueError(
+            f"only {follows:.3g} mm of the record follow the contact at {c:.3g} mm, less than "
+            f"the {window:g} mm fit window: give a smaller --window (or a longer test)"
+        )
     use = (d >= c - 1e-12) & (d <= c + window + 1e-12)
     if np.count_nonzero(use) < MIN_POINTS:
         raise ValueError(
@@ -89,7 +123,14 @@ def fit_test(
             f"points; at least {MIN_POINTS} are needed"
         )
     k, b, msr = _line(d[use] - c, f[use])
-    return c, k, b, int(np.count_nonzero(use)), float(np.sqrt(msr))
+    noise = float(np.sqrt(msr))
+    if not (k > 0 and k * window > CONTACT_SIGNAL * noise):
+        raise ValueError(
+            f"no contact: past {c:.3g} mm the force rises by {k * window:.3g} N over the "
+            f"{window:g} mm window, not more than {CONTACT_SIGNAL:g} times its noise "
+            f"({noise:.2g} N rms); the plate does not seem to load the sample"
+        )
+    return c, k, b, int(np.count_nonzero(use)), noise
 
 
 def read_test_csv(path: Path) -> dict:
@@ -115,8 +156,15 @@ def read_test_csv(path: Path) -> dict:
                 d.append(float(row["displacement_mm"]))
                 f.append(float(row["force_N"]))
                 p = float(row[units[0]])
+                other = float(row["pressure_psi"]) if len(units) == 2 else None
             except (TypeError, ValueError):
                 raise DataError(f"{path}, line {line}: non-numeric value in {row}") from None
+            if other is not None and not np.isclose(float(psi_to_kpa(other)), p, rtol=1e-3,
+                                                    atol=1e-3):  # fmt: skip
+                raise DataError(
+                    f"{path}, line {line}: pressure_kPa = {p:g} and pressure_psi = {other:g} "
+                    f"({float(psi_to_kpa(other)):.4g} kPa) disagree; keep one pressure column"
+                )
             if not (np.isfinite(d[-1]) and np.isfinite(f[-1]) and np.isfinite(p) and p >= 0):
                 raise DataError(f"{path}, line {line}: values must be finite, pressure >= 0")
             this = (p, row["sample"], row["repeat"])

@@ -121,6 +121,43 @@ def _positive(name: str, value: float) -> None:
         raise GeometryError(f"{name} = {value!r} mm: must be a finite length > 0 mm")
 
 
+def check_ratios(
+    r_over_t: float,
+    h_over_t: float,
+    R_over_t: float,  # noqa: N803
+    Ra_over_t: float | None = None,
+    two_caps: bool = True,
+) -> None:  # noqa: N803
+    """The paper's dimensionless ratios must describe a particle; GeometryError naming the
+    ratio (and what it must satisfy) otherwise. Lengths are checked again by the specs."""
+    for name, value, low in (("r/t", r_over_t, None), ("H/t", h_over_t, 0.0),
+                             ("R/t", R_over_t, 0.0), ("Ra/t", Ra_over_t, 0.0)):  # fmt: skip
+        if name == "Ra/t" and value is None:
+            continue
+        if not (isinstance(value, (int, float)) and math.isfinite(value)):
+            raise GeometryError(f"{name} = {value!r}: must be a finite number")
+        if (low is None and value < 0) or (low is not None and value <= low):
+            raise GeometryError(
+                f"{name} = {value:g}: allowed {name} {'>= 0' if low is None else '> 0'}"
+            )
+    if R_over_t <= 1:
+        raise GeometryError(
+            f"R/t = {R_over_t:g}: allowed R/t > 1 (the wall must be thinner than the radius)"
+        )
+    if two_caps and h_over_t <= 2:
+        raise GeometryError(f"H/t = {h_over_t:g}: allowed H/t > 2 (two end caps of thickness t)")
+    if r_over_t > min(h_over_t / 2, R_over_t):
+        raise GeometryError(
+            f"r/t = {r_over_t:g}: allowed 0 <= r/t <= min(H/t / 2, R/t) = "
+            f"{min(h_over_t / 2, R_over_t):g}"
+        )
+    if Ra_over_t is not None and Ra_over_t >= R_over_t - 1:
+        raise GeometryError(
+            f"Ra/t = {Ra_over_t:g}: allowed 0 < Ra/t < R/t - 1 = {R_over_t - 1:g} (the "
+            "annular cavity)"
+        )
+
+
 #: Readings of the cavity corner (see :class:`TypeI`).
 CAVITY_CORNERS = ("offset", "same-radius")
 
@@ -272,6 +309,7 @@ class TypeI(_Cylinder):
     ) -> TypeI:
         """Build from the paper's dimensionless ratios and the length scale ``thickness`` (mm)."""
         _positive("thickness t", thickness)
+        check_ratios(r_over_t, h_over_t, R_over_t, two_caps=kwargs.get("cap_thickness") is None)
         return cls(
             height=h_over_t * thickness,
             radius=R_over_t * thickness,
@@ -408,6 +446,8 @@ class TypeII(_Cylinder):
     ) -> TypeII:
         """Build from the authors' label-key ratios and the length scale ``thickness`` (mm)."""
         _positive("thickness t", thickness)
+        check_ratios(r_over_t, h_over_t, R_over_t, Ra_over_t,
+                     two_caps=kwargs.get("cap_thickness") is None)  # fmt: skip
         return cls(
             height=h_over_t * thickness, radius=R_over_t * thickness, thickness=thickness,
             fillet_radius=r_over_t * thickness, pillar_radius=Ra_over_t * thickness, **kwargs,

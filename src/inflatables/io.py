@@ -11,66 +11,25 @@ A run writes, in its output folder:
   (tetrahedra with displacement, plus the spring network with its stretches) and
   ``states.pvd``, a ParaView collection indexed by pressure.
 
-Files are written into a temporary sibling folder which replaces the output folder
-only when everything has been written, so a failed or interrupted run leaves the old
-results untouched and a re-run never mixes outputs. An existing folder is replaced
-only if it is empty or was written by inflatables (it holds our ``inputs.json``).
+The folder is checked before the run, locked while it lasts, and written whole or not at
+all (:mod:`inflatables.output_folder`): a re-run replaces the files of the previous run and
+keeps the ones you put there.
 """
 
 from __future__ import annotations
 
 import csv
-import json
-import shutil
-import tempfile
 from collections.abc import Mapping
-from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .output_folder import reserve, write_marker
 from .units import mpa_to_kpa
 
 if TYPE_CHECKING:
     from .simulation import SimulationResult
-
-MARKER = "inputs.json"
-
-
-class OutputError(RuntimeError):
-    """The output folder cannot be used."""
-
-
-def _is_ours(folder: Path) -> bool:
-    try:
-        return json.loads((folder / MARKER).read_text()).get("tool") == "inflatables"
-    except (OSError, ValueError, AttributeError):
-        return False
-
-
-def check_output_folder(out) -> Path:
-    """Fail early (before any simulation) if ``out`` cannot be replaced safely."""
-    out = Path(out)
-    if out.exists():
-        if not out.is_dir():
-            raise OutputError(f"--out {out}: exists and is not a folder")
-        if any(out.iterdir()) and not _is_ours(out):
-            raise OutputError(
-                f"--out {out}: the folder exists, is not empty and was not written by "
-                "inflatables; choose a new folder or empty it"
-            )
-    return out
-
-
-def _json_default(value):
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, Path):
-        return str(value)
-    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
 
 
 def write_table(path: Path, table: Mapping[str, Any]) -> None:
@@ -148,50 +107,32 @@ def write_states_vtu(result: SimulationResult, folder: Path) -> None:
     )
 
 
-@contextmanager
-def staged_folder(out):
-    """A temporary sibling folder that replaces ``out`` when the block ends without error
-    (and is removed otherwise), so a failed run leaves nothing half-written."""
-    out = check_output_folder(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-    try:
-        yield tmp
-        if out.exists():
-            shutil.rmtree(out)
-        tmp.rename(out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-
-
-def write_marker(folder: Path, inputs: dict) -> None:
-    """``inputs.json``: the inputs and provenance, and the mark of a folder we wrote."""
-    (folder / MARKER).write_text(json.dumps(inputs, indent=2, default=_json_default))
-
-
 def write_results(result: SimulationResult, out: str | Path, write_vtu: bool = True) -> Path:
-    """Write every output of ``result`` into ``out`` atomically; returns the folder."""
+    """Write every output of ``result`` into the folder ``out`` (checked, locked and
+    published as :mod:`inflatables.output_folder` says); returns the folder."""
+    with reserve(out) as reservation:
+        return reservation.publish(lambda folder: write_result_files(result, folder, write_vtu))
+
+
+def write_result_files(result: SimulationResult, tmp: Path, write_vtu: bool = True) -> None:
+    """Every output of ``result`` into the (new, empty) folder ``tmp``."""
     from .plots import plot_stiffness
 
-    out = Path(out)
-    with staged_folder(out) as tmp:
-        table = result.table()
-        write_table(tmp / "results.csv", table)
-        with open(tmp / "force_displacement.csv", "w", newline="") as fh:
-            writer = csv.writer(fh)
-            writer.writerow(
-                ["trial", "seed", "pressure_kPa", "closure_mm", "force_N",
-                 "force_other_plate_N", "k_N_per_mm"]
-            )  # fmt: skip
-            for row in _force_rows(result):
-                writer.writerow([row[0], row[1], *(f"{v:.10g}" for v in row[2:])])
-        plot_stiffness(table, tmp / "k_over_k0.png", title=_title(result))
-        write_strain_sections(result, tmp)
-        if write_vtu:
-            write_states_vtu(result, tmp / "vtu")
-        write_marker(tmp, result.inputs())
-    return out
+    table = result.table()
+    write_table(tmp / "results.csv", table)
+    with open(tmp / "force_displacement.csv", "w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(
+            ["trial", "seed", "pressure_kPa", "closure_mm", "force_N",
+             "force_other_plate_N", "k_N_per_mm"]
+        )  # fmt: skip
+        for row in _force_rows(result):
+            writer.writerow([row[0], row[1], *(f"{v:.10g}" for v in row[2:])])
+    plot_stiffness(table, tmp / "k_over_k0.png", title=_title(result))
+    write_strain_sections(result, tmp)
+    if write_vtu:
+        write_states_vtu(result, tmp / "vtu")
+    write_marker(tmp, result.inputs())
 
 
 def write_strain_sections(result: SimulationResult, folder: Path) -> None:

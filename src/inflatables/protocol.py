@@ -296,8 +296,7 @@ class _Plates:
     history: list[tuple[float, np.ndarray]]
 
 
-def compress(exp: Experiment, pressure: float, x_inflated: np.ndarray,
-             linear: Cholesky | None = None) -> Sweep:  # fmt: skip
+def compress(exp: Experiment, pressure: float, x_inflated: np.ndarray) -> Sweep:
     """Touch, then close the plates step by step at fixed pressure.
 
     Rough plates start each step from the previous equilibrium (on the corrugated lattice
@@ -307,8 +306,12 @@ def compress(exp: Experiment, pressure: float, x_inflated: np.ndarray,
     previous equilibrium. A closure increment that does not converge is halved; the
     intermediate closures are solved and committed in turn (friction sees a finer
     loading path) and only the protocol's closures are recorded.
+
+    A sweep starts from a fresh factoriser and secant memory, so its result depends on
+    its own pressure and inflated state only, not on which other pressures were asked
+    for nor on the order the sweeps run in (serially or in parallel).
     """
-    linear = linear or exp.factoriser()
+    linear = exp.factoriser()
     load = PressureLoad(exp.volume, pressure)
     contact = exp.built.contact.with_anchors(x_inflated)
     left0, right0 = contact.touching(x_inflated)
@@ -357,8 +360,7 @@ def _compress_task(exp: Experiment, task: tuple[int, float, np.ndarray]) -> tupl
     return i, compress(exp, pressure, x_inflated)
 
 
-def compress_all(exp: Experiment, inflated: list[Inflated], linear: Cholesky, jobs: int,
-                 tick) -> list[Sweep]:  # fmt: skip
+def compress_all(exp: Experiment, inflated: list[Inflated], jobs: int, tick) -> list[Sweep]:
     """One compression sweep per inflated state, in ``jobs`` processes when ``jobs > 1``
     (forked where the platform allows; each receives the experiment whole)."""
     tasks = [(i, s.pressure, s.x) for i, s in enumerate(inflated)]
@@ -371,7 +373,7 @@ def compress_all(exp: Experiment, inflated: list[Inflated], linear: Cholesky, jo
                 tick(len(exp.closures))
     else:
         for i, p, x in tasks:
-            sweeps[i] = compress(exp, p, x, linear)
+            sweeps[i] = compress(exp, p, x)
             tick(len(exp.closures))
     return [sweeps[i] for i in range(len(tasks))]
 
@@ -451,7 +453,7 @@ def run_curve(
             progress(n)
 
     inflated = inflate(exp, linear, stats, tick)
-    sweeps = compress_all(exp, inflated, linear, jobs, tick)
+    sweeps = compress_all(exp, inflated, jobs, tick)
     for sweep in sweeps:
         stats.merge(sweep.stats)
     summary = built.summary()

@@ -175,7 +175,9 @@ def simulate(
     solver : minimiser options (:class:`~inflatables.protocol.SolverOptions`).
     protocol : overrides of :class:`~inflatables.protocol.Protocol` fields other than
         the pressures (``step``, ``max_strain``, ``fit_max_strain``, ...).
-    out : folder for the result files, or None to write nothing.
+    out : folder for the result files, or None to write nothing. It is checked and locked
+        before the computation (:mod:`inflatables.output_folder`); a failed run writes
+        nothing, a re-run replaces the previous run's files and keeps others.
     progress : show a progress bar on stderr.
     jobs : processes for the compression sweeps of one mesh (None: min(cores, 4)).
     """
@@ -187,6 +189,9 @@ def simulate(
     p = pressures_mpa(pressures)
     p = np.unique(np.r_[0.0, p]) if p.min() > 0 else np.unique(p)
     proto = Protocol(pressures=tuple(map(float, p)), **(protocol or {}))
+    from .output_folder import reserve
+
+    reservation = reserve(out) if out is not None else None  # checked and locked up front
     start = time.perf_counter()
     bar = _progress_bar(progress, trials * len(p) * (1 + len(proto.closures(particle.radius))))
     curves, meshes, built = [], [], []
@@ -199,6 +204,10 @@ def simulate(
                           progress=bar.update if bar else None, jobs=jobs, built=built[-1])
             )  # fmt: skip
             meshes.append(mesh)
+    except BaseException:
+        if reservation is not None:
+            reservation.release()
+        raise
     finally:
         if bar:
             bar.close()
@@ -213,10 +222,11 @@ def simulate(
         built=tuple(built),
         wall_time=time.perf_counter() - start,
     )
-    if out is not None:
-        from .io import write_results
+    if reservation is not None:
+        from .io import write_result_files
 
-        write_results(result, out, write_vtu=write_vtu)
+        with reservation:
+            reservation.publish(lambda folder: write_result_files(result, folder, write_vtu))
     return result
 
 

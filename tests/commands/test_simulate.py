@@ -70,11 +70,14 @@ def test_vtu_files_are_readable(run_dir):
 
 
 def test_rerun_replaces_the_folder(run_dir):
-    (run_dir / "stale.txt").write_text("from an older run")
+    """A re-run replaces what the previous run wrote (its vtu/ is gone with --no-vtu) and
+    keeps what the user put there (their notes survive)."""
+    (run_dir / "notes.txt").write_text("the user's own notes")
     code = main(["simulate", "--pressures", "0,0.2psi", "--out", str(run_dir), "--no-vtu",
                  *COARSE])  # fmt: skip
     assert code == 0
-    assert not (run_dir / "stale.txt").exists() and not (run_dir / "vtu").exists()
+    assert (run_dir / "notes.txt").read_text() == "the user's own notes"
+    assert not (run_dir / "vtu").exists()
     assert len(_read_csv(run_dir / "results.csv")) == 2
 
 
@@ -92,7 +95,7 @@ def test_bad_geometry_exits_2_and_names_the_parameter(tmp_path, capsys):
         (["--pressures", "0,1bar"], "unit"),
         (["--pressures", "0,-1kPa"], ">= 0"),
         (["--a", "2"], "softening"),
-        (["--mesh-size", "0"], "mesh_size"),
+        (["--mesh-size", "0"], "--mesh-size"),
         (["--trials", "0"], "trials"),
     ],
 )
@@ -111,8 +114,9 @@ def test_foreign_folder_is_not_overwritten(tmp_path, capsys):
 
 
 def test_pressure_the_particle_cannot_hold_exits_3_and_writes_nothing(tmp_path, capsys):
-    code = main(["simulate", "--springs", "unique", "--mesh-size", "2", "--pressures",
-                 "0,1psi", "--quiet", "--out", str(tmp_path / "x")])  # fmt: skip
+    # one spring per unique edge with the paper's literal u_l on a 2 mm mesh: Y ~ 3 kPa
+    code = main(["simulate", "--springs", "unique", "--u-l", "0.018", "--mesh-size", "2",
+                 "--pressures", "0,1psi", "--quiet", "--out", str(tmp_path / "x")])  # fmt: skip
     assert code == 3
     err = capsys.readouterr().err
     assert "cannot be held" in err and "no results were written" in err

@@ -1,5 +1,5 @@
-"""One module per CLI subcommand, each with ``HELP``, ``add_args(parser)`` and ``run(args)``
-returning the exit code, one of:"""
+"""One module per CLI subcommand, each with ``USAGE``, ``HELP``, ``add_args(parser)`` and
+``run(args)`` returning the exit code, one of:"""
 
 #: Success.
 EXIT_OK = 0

@@ -18,8 +18,11 @@ from pathlib import Path
 from .. import __version__
 from ..experiments import DataError
 from ..forcedisp import analyse_files, summarise
-from ..io import OutputError, check_output_folder, staged_folder, write_marker, write_table
+from ..io import write_table
+from ..output_folder import OutputError, OutputWriteError, reserve, write_marker
+from . import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK
 
+USAGE = "%(prog)s CSV_OR_DIR [...] --out DIR [options]  (see --help)"
 HELP = "fit k(p) from measured force-displacement curves (one CSV per test)"
 
 
@@ -50,46 +53,60 @@ def _files(paths) -> list[Path]:
 
 def run(args: argparse.Namespace) -> int:
     from ..plots import plot_stiffness
-    from . import EXIT_BAD_INPUT
 
     start = time.perf_counter()
     try:
         if not (args.window > 0):
             raise ValueError(f"--window {args.window!r} mm: must be > 0 mm")
-        out = check_output_folder(args.out)
-        fits = analyse_files(_files(args.paths), args.window, not args.no_contact_detection)
-        summary = summarise(fits)
+        files = _files(args.paths)
+        reservation = reserve(args.out)
     except (DataError, ValueError, OutputError) as exc:
         print(f"inflatables analyze: error: {exc}; no results were written", file=sys.stderr)
         return EXIT_BAD_INPUT
-    tests = {
-        "file": [f.source for f in fits],
-        "pressure_kPa": [f.pressure_kpa for f in fits],
-        "sample": [f.sample for f in fits],
-        "repeat": [f.repeat for f in fits],
-        "contact_mm": [f.contact_mm for f in fits],
-        "k_N_per_mm": [f.stiffness for f in fits],
-        "intercept_N": [f.intercept for f in fits],
-        "points": [f.points for f in fits],
-        "rms_residual_N": [f.residual for f in fits],
-    }
-    with staged_folder(out) as tmp:
-        write_table(tmp / "tests.csv", tests)
-        write_table(tmp / "summary.csv", summary)
-        if "k_over_k0" in summary:
-            plot_stiffness(
-                {**summary, "trials": summary["tests"]}, tmp / "k_vs_p.png",
-                title=f"measured: {len(fits)} tests, fit window {args.window:g} mm past contact",
-                errors="tests",
-            )  # fmt: skip
-        write_marker(tmp, {"tool": "inflatables", "version": __version__, "command": "analyze",
-                           "files": tests["file"], "window_mm": args.window,
-                           "contact_detection": not args.no_contact_detection,
-                           "wall_time_s": time.perf_counter() - start})  # fmt: skip
+    with reservation:
+        try:
+            fits = analyse_files(files, args.window, not args.no_contact_detection)
+            summary = summarise(fits)
+        except (DataError, ValueError) as exc:
+            print(f"inflatables analyze: error: {exc}; no results were written",
+                  file=sys.stderr)  # fmt: skip
+            return EXIT_BAD_INPUT
+        tests = {
+            "file": [f.source for f in fits],
+            "pressure_kPa": [f.pressure_kpa for f in fits],
+            "sample": [f.sample for f in fits],
+            "repeat": [f.repeat for f in fits],
+            "contact_mm": [f.contact_mm for f in fits],
+            "k_N_per_mm": [f.stiffness for f in fits],
+            "intercept_N": [f.intercept for f in fits],
+            "points": [f.points for f in fits],
+            "rms_residual_N": [f.residual for f in fits],
+        }
+
+        def write(tmp: Path) -> None:
+            write_table(tmp / "tests.csv", tests)
+            write_table(tmp / "summary.csv", summary)
+            if "k_over_k0" in summary:
+                plot_stiffness(
+                    {**summary, "trials": summary["tests"]}, tmp / "k_vs_p.png",
+                    title=f"measured: {len(fits)} tests, fit window {args.window:g} mm past "
+                    "contact", errors="tests",
+                )  # fmt: skip
+            write_marker(tmp, {"tool": "inflatables", "version": __version__,
+                               "command": "analyze", "test_files": tests["file"],
+                               "window_mm": args.window,
+                               "contact_detection": not args.no_contact_detection,
+                               "wall_time_s": time.perf_counter() - start})  # fmt: skip
+
+        try:
+            out = reservation.publish(write)
+        except OutputWriteError as exc:
+            print(f"inflatables analyze: error: {exc}", file=sys.stderr)
+            return EXIT_FAILED
     if not args.quiet:
         print("  p (kPa)  tests   k (N/mm)    std (N/mm)")
         for p, n, k, s in zip(summary["pressure_kPa"], summary["tests"], summary["k_N_per_mm"],
                               summary["k_std_N_per_mm"], strict=True):  # fmt: skip
             print(f"  {p:7.3f}  {n:5d}   {k:8.4f}    {s:8.4f}")
         print(f"wrote {out}/ (tests.csv, summary.csv, k_vs_p.png, inputs.json)")
-    return 0
+    return EXIT_OK

@@ -13,6 +13,7 @@ import argparse
 from ..studies import STUDIES
 from .study import add_run_args, run_named
 
+USAGE = "%(prog)s [options] --out DIR  (see --help)"
 HELP = "run the paper's type I study (Figs. 4-6) and write report.html"
 
 

@@ -1,31 +1,90 @@
 """Simulate k(p), R(p) and H(p) of a particle and write tables, a plot and ParaView files.
 
 Lengths are in mm and pressures carry a unit: --pressures 0,0.5,1psi or 0:6.89:11kPa.
-Material constants and moduli on the command line are in kPa.
+Material constants and moduli on the command line are in kPa. Options that do not apply
+to the chosen particle, model or contact are refused, not ignored. The run's size is
+estimated before meshing and a run too big for the machine is refused unless --force.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from dataclasses import replace
 
+from ..estimates import check, estimate
 from ..geometry import GeometryError, TypeI, TypeII
-from ..io import OutputError, check_output_folder
 from ..laws import LAWS, get_law
 from ..materials import PRESETS, Material
 from ..meshing import MeshingError
 from ..models.contact import CONTACTS, FlatContact, RoughContact
 from ..models.continuum import ContinuumModel
-from ..models.network import SpringModel
-from ..protocol import PressureLimitError
-from ..simulation import PAPER_PRESSURES, simulate
+from ..models.network import DEFAULT_MODULUS, SpringModel
+from ..output_folder import OutputError, OutputWriteError, reserve
+from ..protocol import PressureLimitError, Protocol
+from ..simulation import PAPER_PRESSURES, pressures_mpa, simulate
 from ..solvers import METHODS, ConvergenceError, SolverOptions
 from ..terms.springs import CONSTRUCTIONS
-from ..units import kpa_to_mpa, kpa_to_psi, parse_pressures
+from ..units import kpa_to_mpa, kpa_to_psi, mpa_to_kpa
+from . import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK
 
+USAGE = "%(prog)s [options] --out DIR  (see --help)"
 HELP = "simulate one particle over a range of inflation pressures"
 DEFAULT_PRESET = {"neo-hookean": "paper-neo-hookean", "yeoh": "ecoflex-0050-yeoh"}
+
+
+def number(unit: str = "", low: float = -math.inf, high: float = math.inf,
+           low_open: bool = False, high_open: bool = False, integer: bool = False,
+           infinite: bool = False, what: str = ""):  # fmt: skip
+    """An argparse type: a number in [low, high] (open ends as asked), with its unit;
+    ``what`` it is goes into the error message."""
+
+    def parse(text: str):
+        try:
+            value = int(text) if integer else float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"{text!r}: not {'an integer' if integer else 'a number'}") from None  # fmt: skip
+        ok = (math.isfinite(value) or (infinite and value == math.inf)) and (
+            (value > low if low_open else value >= low)
+            and (value < high if high_open else value <= high)
+        )
+        if not ok:
+            units = f" {unit}" if unit else ""
+            if high == math.inf:
+                allowed = f"must be {'>' if low_open else '>='} {low:g}{units}"
+            else:
+                lo, hi = "(" if low_open else "[", ")" if high_open else "]"
+                allowed = f"allowed range {lo}{low:g}, {high:g}{hi}{units}"
+            raise argparse.ArgumentTypeError(
+                f"{text}{units}: {what + ', ' if what else ''}{allowed}"
+            )
+        return value
+
+    return parse
+
+
+def positive(unit: str = "", what: str = ""):
+    """An argparse type: a number > 0, with its unit."""
+    return number(unit, low=0.0, low_open=True, what=what)
+
+
+#: Options that apply to one particle, model or contact only: option -> (scope, words).
+SCOPED = {
+    "Ra_over_t": ("II", "--particle II"),
+    "pillar_fillet": ("II", "--particle II"),
+    "a": ("springs", "--model springs"),
+    "u_l": ("springs", "--model springs"),
+    "modulus": ("springs", "--model springs"),
+    "springs": ("springs", "--model springs"),
+    "material": ("continuum", f"the continuum models (--model {', '.join(LAWS)})"),
+    "constants": ("continuum", f"the continuum models (--model {', '.join(LAWS)})"),
+    "kappa_ratio": ("continuum", f"the continuum models (--model {', '.join(LAWS)})"),
+    "symmetry": ("continuum", f"the continuum models (--model {', '.join(LAWS)})"),
+    "friction": ("flat", "flat plates (--contact flat; the continuum's default)"),
+    "contact_stiffness": ("flat", "flat plates (--contact flat; the continuum's default)"),
+}
 
 
 def add_args(p: argparse.ArgumentParser) -> None:
@@ -33,20 +92,22 @@ def add_args(p: argparse.ArgumentParser) -> None:
     g.add_argument("--particle", choices=["I", "II"], default="I",
                    help="I: hollow cylinder; II: disc with an annular cavity around a "
                    "central pillar (default I)")  # fmt: skip
-    g.add_argument("--r-over-t", type=float, default=None,
+    g.add_argument("--r-over-t", type=number(low=0.0), default=None,
                    help="outer fillet r/t (default 0 for I, 1.5 for II)")  # fmt: skip
-    g.add_argument("--h-over-t", type=float, default=5.0, help="height H/t (default 5)")
-    g.add_argument("--R-over-t", dest="R_over_t", type=float, default=None,
+    g.add_argument("--h-over-t", type=positive(), default=5.0,
+                   help="height H/t (default 5)")  # fmt: skip
+    g.add_argument("--R-over-t", dest="R_over_t", type=positive(), default=None,
                    help="radius R/t (default 5 for I, 10 for II)")  # fmt: skip
-    g.add_argument("--Ra-over-t", dest="Ra_over_t", type=float, default=None,
+    g.add_argument("--Ra-over-t", dest="Ra_over_t", type=positive(), default=None,
                    help="type II: pillar radius Ra/t (default 6)")  # fmt: skip
-    g.add_argument("--pillar-fillet", type=float, default=None,
+    g.add_argument("--pillar-fillet", type=number("mm", low=0.0), default=None,
                    help="type II: corner radius where the pillar meets the walls, mm "
                    "(default r, capped to fit the cavity)")  # fmt: skip
-    g.add_argument("--t", type=float, default=2.0, help="wall thickness t in mm (default 2)")
+    g.add_argument("--t", type=positive("mm"), default=2.0,
+                   help="wall thickness t in mm (default 2)")  # fmt: skip
     g.add_argument(
         "--cavity-fillet",
-        type=float,
+        type=number("mm", low=0.0),
         default=None,
         help="cavity corner radius in mm (default: set by --cavity-corner)",
     )
@@ -54,34 +115,49 @@ def add_args(p: argparse.ArgumentParser) -> None:
         "--cavity-corner",
         choices=["same-radius", "offset"],
         default="same-radius",
-        help="cavity corner when --cavity-fillet is not given: same-radius (min(r, R - t, "
-        "H/2 - t_cap); default) or offset (uniform wall, max(r - t, 0))",
+        help="cavity corner when --cavity-fillet is not given: same-radius (min(r, "
+        "R - t, H/2 - t_cap); default) or offset (uniform wall, max(r - t, 0))",
     )
     g.add_argument(
         "--cap-thickness",
-        type=float,
+        type=positive("mm"),
         default=None,
         help="thickness of the flat top and bottom walls in mm (default t)",
     )
     g = p.add_argument_group("model")
-    g.add_argument("--model", choices=["springs", *LAWS], default="springs",
-                   help="springs: the paper's spring network (Eq. 4); neo-hookean, "
-                   "mooney-rivlin, yeoh: the continuum model (10-node tetrahedra, flat "
-                   "frictional plates)")  # fmt: skip
-    g.add_argument("--a", type=float, default=0.0, help="springs: softening a in [0, 1]")
+    g.add_argument(
+        "--model",
+        choices=["springs", *LAWS],
+        default="springs",
+        help="springs: the paper's spring network (Eq. 4); "
+        f"{', '.join(LAWS)}: the continuum model (10-node tetrahedra)",
+    )
+    g.add_argument(
+        "--a",
+        type=number(low=0.0, high=1.0, what="the softening parameter a"),
+        default=None,
+        help="springs: softening a in [0, 1] (default 0)",
+    )
+    g.add_argument(
+        "--modulus",
+        type=positive("kPa"),
+        default=None,
+        metavar="KPA",
+        help="springs: the network's small-strain Young's modulus in kPa, u_l "
+        f"calibrated to it on every mesh (default {mpa_to_kpa(DEFAULT_MODULUS):g}, "
+        "the paper's Y)",
+    )
     g.add_argument(
         "--u-l",
-        type=float,
-        default=0.018,
-        help="springs: energy u_l in N*mm (default 0.018, the paper's value)",
+        type=positive("N mm"),
+        default=None,
+        help="springs: take u_l (N mm) literally instead, e.g. the paper's 0.018; "
+        "the modulus then falls as mesh-size^-3",
     )
-    g.add_argument("--modulus", type=float, default=None, metavar="KPA",
-                   help="springs: calibrate u_l so the network's small-strain Young's "
-                   "modulus is this value in kPa (overrides --u-l)")  # fmt: skip
     g.add_argument(
         "--springs",
         choices=CONSTRUCTIONS,
-        default="per-tet",
+        default=None,
         help="springs: construction (default per-tet: 12 per tetrahedron)",
     )
     g.add_argument("--material", choices=sorted(PRESETS), default=None,
@@ -91,49 +167,70 @@ def add_args(p: argparse.ArgumentParser) -> None:
         "--constants",
         default=None,
         metavar="KPA,...",
-        help="continuum: law constants in kPa, C10 | C10,C01 | C10,C20,C30",
+        help="continuum: law constants, moduli in kPa, exponents plain: C10 | "
+        "C10,C01 | C10,C20,C30 | mu_1,alpha_1,... (ogden)",
     )
     g.add_argument(
         "--kappa-ratio",
-        type=float,
-        default=1000.0,
+        type=positive(),
+        default=None,
         help="continuum: bulk / shear modulus (default 1000)",
+    )
+    g.add_argument(
+        "--symmetry",
+        choices=["eighth", "full"],
+        default=None,
+        help="continuum: simulate an eighth (default) or the full particle",
     )
     g.add_argument("--contact", choices=sorted(CONTACTS), default=None,
                    help="plates: rough (the paper's sphere lattice; default for springs) or "
                    "flat (frictional planes; default for the continuum)")  # fmt: skip
     g.add_argument(
         "--friction",
-        type=float,
-        default=0.15,
+        type=number(low=0.0, infinite=True),
+        default=None,
         help="flat plates: friction mu (default 0.15; 0 frictionless, inf stick)",
     )
     g.add_argument(
         "--contact-stiffness",
-        type=float,
-        default=100.0,
+        type=positive(),
+        default=None,
         help="flat plates: penalty in units of E / mesh size (default 100)",
-    )
-    g.add_argument(
-        "--symmetry",
-        choices=["eighth", "full"],
-        default="eighth",
-        help="continuum: simulate an eighth (default) or the full particle",
     )
     g = p.add_argument_group("protocol and numerics")
     g.add_argument("--pressures", default=PAPER_PRESSURES,
                    help="comma list or start:stop:count with a unit, kPa or psi "
                    f"(default {PAPER_PRESSURES})")  # fmt: skip
-    g.add_argument("--trials", type=int, default=1, help="mesh realisations N_r (default 1)")
-    g.add_argument("--seed", type=int, default=0, help="first mesh seed (default 0)")
-    g.add_argument("--mesh-size", type=float, default=1.0, help="edge length in mm (default 1)")
-    g.add_argument("--step", type=float, default=0.35, help="plate closure step in mm")
     g.add_argument(
-        "--max-strain", type=float, default=0.10, help="total closure / 2R (default 0.10)"
+        "--trials",
+        type=number(low=1, integer=True),
+        default=1,
+        help="mesh realisations N_r (default 1)",
+    )
+    g.add_argument(
+        "--seed", type=number(low=0, integer=True), default=0, help="first mesh seed (default 0)"
+    )
+    g.add_argument(
+        "--mesh-size",
+        type=positive("mm"),
+        default=1.0,
+        help="edge length in mm (default 1)",
+    )
+    g.add_argument(
+        "--step",
+        type=positive("mm"),
+        default=0.35,
+        help="plate closure step in mm (default 0.35)",
+    )
+    g.add_argument(
+        "--max-strain",
+        type=number(low=0.0, high=0.5, low_open=True),
+        default=0.10,
+        help="total closure / 2R (default 0.10)",
     )
     g.add_argument(
         "--fit-max-strain",
-        type=float,
+        type=number(low=0.0, high=0.5, low_open=True),
         default=None,
         help="fit window as closure / 2R (default: --max-strain)",
     )
@@ -144,48 +241,88 @@ def add_args(p: argparse.ArgumentParser) -> None:
         default=None,
         help="minimiser (default: quasi-newton for springs, newton for continuum)",
     )
-    g.add_argument("--force-tol", type=float, default=None,
-                   help="force tolerance in units of the model's force scale "
-                   "(springs: u_l/<l0>, default 1e-12; continuum: mu h^2, 1e-10)")  # fmt: skip
     g.add_argument(
-        "--jobs", type=int, default=None, help="processes per mesh (default: cores, at most 4)"
+        "--force-tol",
+        type=number(low=0.0, high=1.0, low_open=True, high_open=True),
+        default=None,
+        help="force tolerance in units of the model's force scale "
+        "(springs: u_l/<l0>, default 1e-12; continuum: mu h^2, 1e-10)",
+    )
+    g.add_argument(
+        "--jobs",
+        type=number(low=1, integer=True),
+        default=None,
+        help="processes per mesh (default: cores, at most 4)",
+    )
+    g.add_argument(
+        "--force",
+        action="store_true",
+        help="run even if the estimate says it is too big for this machine",
     )
     g = p.add_argument_group("output")
-    g.add_argument(
-        "--out",
-        required=True,
-        help="output folder (replaced if it holds an earlier inflatables run)",
-    )
+    g.add_argument("--out", required=True, help="output folder (a re-run replaces the files "
+                   "of the previous run and keeps the others)")  # fmt: skip
     g.add_argument("--no-vtu", action="store_true", help="skip the ParaView files")
-    g.add_argument("--quiet", action="store_true", help="no progress bar or table")
+    g.add_argument("--quiet", action="store_true", help="no progress bar, estimate or table")
+
+
+def refuse_inapplicable(args: argparse.Namespace, scopes: set[str]) -> None:
+    """ValueError naming every option given that does not apply to ``scopes``."""
+    for name, (scope, words) in SCOPED.items():
+        if getattr(args, name) is not None and scope not in scopes:
+            flag = "--" + name.replace("_", "-")
+            raise ValueError(f"{flag} applies to {words} only")
+    if args.u_l is not None and args.modulus is not None:
+        raise ValueError("--u-l and --modulus: give one (u_l literally, or the modulus it is "
+                         "calibrated to), not both")  # fmt: skip
+
+
+#: What the particle's error messages call a quantity -> the option that sets it.
+FLAGS = {
+    "r/t": "r_over_t", "H/t": "h_over_t", "R/t": "R_over_t", "Ra/t": "Ra_over_t",
+    "fillet_radius r": "r_over_t", "height H": "h_over_t", "radius R": "R_over_t",
+    "pillar_radius Ra": "Ra_over_t", "thickness t": "t", "cap_thickness": "cap_thickness",
+    "cap thickness": "cap_thickness", "cavity_fillet_radius + pillar_fillet_radius":
+    "cavity_fillet", "cavity_fillet_radius": "cavity_fillet",
+    "pillar_fillet_radius": "pillar_fillet", "cavity_corner": "cavity_corner",
+}  # fmt: skip
 
 
 def particle_from_args(args: argparse.Namespace):
-    """The particle the options describe (lengths in mm)."""
+    """The particle the options describe (lengths in mm); errors name the option."""
     common = dict(
         h_over_t=args.h_over_t, thickness=args.t, cavity_fillet_radius=args.cavity_fillet,
         cap_thickness=args.cap_thickness, cavity_corner=args.cavity_corner,
     )  # fmt: skip
-    if args.particle == "I":
-        if args.Ra_over_t is not None or args.pillar_fillet is not None:
-            raise ValueError("--Ra-over-t and --pillar-fillet apply to --particle II only")
-        return TypeI.from_ratios(
-            r_over_t=0.0 if args.r_over_t is None else args.r_over_t,
-            R_over_t=5.0 if args.R_over_t is None else args.R_over_t, **common,
+    try:
+        if args.particle == "I":
+            return TypeI.from_ratios(
+                r_over_t=0.0 if args.r_over_t is None else args.r_over_t,
+                R_over_t=5.0 if args.R_over_t is None else args.R_over_t, **common,
+            )  # fmt: skip
+        return TypeII.from_ratios(
+            r_over_t=1.5 if args.r_over_t is None else args.r_over_t,
+            Ra_over_t=6.0 if args.Ra_over_t is None else args.Ra_over_t,
+            R_over_t=10.0 if args.R_over_t is None else args.R_over_t,
+            pillar_fillet_radius=args.pillar_fillet, **common,
         )  # fmt: skip
-    return TypeII.from_ratios(
-        r_over_t=1.5 if args.r_over_t is None else args.r_over_t,
-        Ra_over_t=6.0 if args.Ra_over_t is None else args.Ra_over_t,
-        R_over_t=10.0 if args.R_over_t is None else args.R_over_t,
-        pillar_fillet_radius=args.pillar_fillet, **common,
-    )  # fmt: skip
+    except GeometryError as exc:
+        quantity = str(exc).split(" = ")[0]
+        name = FLAGS.get(quantity)
+        if name is None:
+            raise
+        value = getattr(args, name)
+        typed = "" if value is None else f" {value:g}" if isinstance(value, float) else f" {value}"
+        raise GeometryError(f"--{name.replace('_', '-')}{typed}: {exc}") from None
 
 
 def contact_from_args(args: argparse.Namespace, default: str):
     """The plates the options describe (``default``: the model's own)."""
-    name = args.contact or default
-    if name == "flat":
-        return FlatContact(friction=args.friction, contact_stiffness=args.contact_stiffness)
+    if (args.contact or default) == "flat":
+        return FlatContact(
+            friction=0.15 if args.friction is None else args.friction,
+            contact_stiffness=100.0 if args.contact_stiffness is None else args.contact_stiffness,
+        )
     return RoughContact()
 
 
@@ -198,46 +335,42 @@ def constants_from_args(text: str, law: str) -> tuple[float, ...]:
     definition = get_law(law)
     names, units = definition.constant_names(len(values)), definition.constant_units(len(values))
     if len(names) != len(values) or (definition.repeat and len(values) % len(units)):
-        shown = ", ".join(
-            f"{n} ({'kPa' if u == 'MPa' else u})" for n, u in zip(names, units, strict=True)
-        )
+        shown = ", ".join(f"{n} ({'kPa' if u == 'MPa' else u})" for n, u in zip(
+            names, units, strict=True))  # fmt: skip
         what = "groups of" if definition.repeat else ""
         raise ValueError(
             f"--constants {text}: the {law} law takes {what} {len(names)} constant(s) {shown}"
         )
-    return tuple(
-        float(kpa_to_mpa(v)) if u == "MPa" else v for v, u in zip(values, units, strict=True)
-    )
+    pairs = zip(values, units, strict=True)
+    return tuple(float(kpa_to_mpa(v)) if u == "MPa" else v for v, u in pairs)
 
 
 def model_from_args(args: argparse.Namespace):
     """The model the options describe (moduli and constants given in kPa)."""
     if args.model == "springs":
         return SpringModel(
-            a=args.a, u_l=args.u_l, construction=args.springs,
+            a=0.0 if args.a is None else args.a, u_l=args.u_l,
+            construction=args.springs or "per-tet",
             youngs_modulus=None if args.modulus is None else float(kpa_to_mpa(args.modulus)),
             contact=contact_from_args(args, "rough"),
         )  # fmt: skip
-    if args.constants is not None:
-        material = Material(
-            args.model, constants_from_args(args.constants, args.model),
-            kappa_ratio=args.kappa_ratio,
-        )  # fmt: skip
-    else:
-        preset = args.material or DEFAULT_PRESET.get(args.model)
-        if preset is None:
-            raise ValueError(f"--model {args.model}: no preset; give --constants in kPa")
-        material = replace(PRESETS[preset], kappa_ratio=args.kappa_ratio)
-        if material.law != args.model:
-            raise ValueError(f"--material {preset} is a {material.law} law, not {args.model}")
-    return ContinuumModel(
-        material=material, contact=contact_from_args(args, "flat"), symmetry=args.symmetry
-    )
-
-
-def _fail(message: str, code: int) -> int:
-    print(f"inflatables simulate: error: {message}", file=sys.stderr)
-    return code
+    kappa = 1000.0 if args.kappa_ratio is None else args.kappa_ratio
+    try:
+        if args.constants is not None:
+            material = Material(args.model, constants_from_args(args.constants, args.model),
+                                kappa_ratio=kappa)  # fmt: skip
+        else:
+            preset = args.material or DEFAULT_PRESET.get(args.model)
+            if preset is None:
+                raise ValueError(f"--model {args.model}: no preset; give --constants in kPa")
+            material = replace(PRESETS[preset], kappa_ratio=kappa)
+            if material.law != args.model:
+                raise ValueError(f"--material {preset} is a {material.law} law, not {args.model}")
+    except ValueError as exc:
+        text = str(exc)
+        raise ValueError(text if text.startswith("--") else f"--constants: {text}") from None
+    return ContinuumModel(material=material, contact=contact_from_args(args, "flat"),
+                          symmetry=args.symmetry or "eighth")  # fmt: skip
 
 
 def _describe(result, args) -> None:
@@ -261,37 +394,59 @@ def _describe(result, args) -> None:
               f"{t['cavity_volume_mm3'][i]:9.1f} {t['top1_strain'][i]:7.4f}")  # fmt: skip
 
 
+def _fail(message: str, code: int) -> int:
+    print(f"inflatables simulate: error: {message}", file=sys.stderr)
+    return code
+
+
 def run(args: argparse.Namespace) -> int:
-    from . import EXIT_BAD_INPUT, EXIT_FAILED
+    import os
 
     try:
         spec = particle_from_args(args)
+        springs = args.model == "springs"
+        contact = args.contact or ("rough" if springs else "flat")
+        refuse_inapplicable(args, {spec.kind, "springs" if springs else "continuum", contact})
         model = model_from_args(args)
-        parse_pressures(args.pressures)  # checked here; simulate() reads the text itself
+        pressures = pressures_mpa(args.pressures)
         solver = SolverOptions(method=args.solver, force_tol=args.force_tol)
-        protocol = {
-            "step": args.step,
-            "max_strain": args.max_strain,
-            "fit_max_strain": args.fit_max_strain or args.max_strain,
-            "fit_through_origin": args.fit_through_origin,
-        }
-        out = check_output_folder(args.out)
+        fit = args.fit_max_strain if args.fit_max_strain is not None else args.max_strain
+        protocol = {"step": args.step, "max_strain": args.max_strain, "fit_max_strain": fit,
+                    "fit_through_origin": args.fit_through_origin}  # fmt: skip
+        closures = Protocol((0.0,), **protocol).closures(spec.radius)
+        jobs = args.jobs or min(os.cpu_count() or 1, 4)
+        size = estimate(spec, args.model != "springs", args.mesh_size,
+                        len(set(pressures) | {0.0}), len(closures), args.trials, jobs)  # fmt: skip
+        check(size, args.force)
+        reservation = reserve(args.out)
     except (GeometryError, ValueError, OutputError) as exc:
         return _fail(str(exc), EXIT_BAD_INPUT)
-    try:
-        result = simulate(
-            spec, model, args.pressures, trials=args.trials, seed=args.seed,
-            mesh_size=args.mesh_size, solver=solver, protocol=protocol, out=out,
-            progress=not args.quiet, jobs=args.jobs, write_vtu=not args.no_vtu,
-        )  # fmt: skip
-    except (GeometryError, ValueError, OutputError) as exc:
-        return _fail(str(exc), EXIT_BAD_INPUT)
-    except (PressureLimitError, ConvergenceError, MeshingError) as exc:
-        return _fail(f"{exc}; no results were written", EXIT_FAILED)
+    if not args.quiet:
+        print(f"estimate: {size.text()}", file=sys.stderr)
+    with reservation:
+        try:
+            result = simulate(
+                spec, model, args.pressures, trials=args.trials, seed=args.seed,
+                mesh_size=args.mesh_size, solver=solver, protocol=protocol,
+                progress=not args.quiet, jobs=args.jobs,
+            )  # fmt: skip
+        except (GeometryError, ValueError) as exc:
+            return _fail(str(exc), EXIT_BAD_INPUT)
+        except (PressureLimitError, ConvergenceError, MeshingError) as exc:
+            return _fail(f"{exc}; no results were written", EXIT_FAILED)
+        from ..io import write_result_files
+
+        try:
+            out = reservation.publish(lambda f: write_result_files(result, f, not args.no_vtu))
+        except OutputWriteError as exc:
+            return _fail(str(exc), EXIT_FAILED)
     if not args.quiet:
         _describe(result, args)
         sections = ", strain_section*.png" if result.strain_sections() else ""
+        kept = (
+            f"; your files {', '.join(reservation.kept)} were renamed" if reservation.kept else ""
+        )
         print(f"wrote {out}/ (results.csv, force_displacement.csv, inputs.json, "
               f"k_over_k0.png{sections}{', vtu/' if not args.no_vtu else ''}) in "
-              f"{result.wall_time:.1f} s")  # fmt: skip
-    return 0
+              f"{result.wall_time:.1f} s{kept or ''}")  # fmt: skip
+    return EXIT_OK

@@ -19,10 +19,18 @@ from pathlib import Path
 
 from .. import __version__
 from ..experiments import DataError
-from ..io import OutputError, check_output_folder, staged_folder, write_marker, write_table
+from ..io import write_table
+from ..output_folder import (
+    OutputError,
+    OutputWriteError,
+    check_cache_folder,
+    reserve,
+    write_marker,
+)
 from ..studies import STUDIES, Study, StudyRun
 from . import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK
 
+USAGE = "%(prog)s NAME [options] --out DIR  (see --help)"
 HELP = "run a named study of many cases (cached, parallel): " + ", ".join(STUDIES)
 
 
@@ -75,25 +83,38 @@ def run_named(study: Study, args: argparse.Namespace, prog: str) -> int:
                 f"--trials {args.trials}: "
                 + ("must be >= 1" if study.has_trials else f"the study {study.name} has no trials")
             )
-        out = check_output_folder(args.out)
         measured = study.measurements(Path(args.experiments)) if args.experiments else None
         cases = study.cases(args.quick, args.trials)
+        out = Path(args.out)
+        cache = check_cache_folder(args.cache or out.with_name(out.name + ".cache"))
+        reservation = reserve(out)
     except (ValueError, OutputError, DataError) as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    cache = Path(args.cache) if args.cache else out.with_name(out.name + ".cache")
-    cached = in_cache(cases, cache, args.retry_failed)
-    try:
-        results = run_study(cases, cache, jobs=args.jobs, progress=not args.quiet,
-                            retry_failed=args.retry_failed)  # fmt: skip
-    except Exception as exc:  # an unexpected error: report it, keep the finished cases
-        print(f"{prog}: error: {exc}; finished cases are cached in {cache}", file=sys.stderr)
-        return EXIT_FAILED
-    failed = [r for r in results if "failed" in r]
-    with staged_folder(out) as tmp:
-        run = StudyRun(tmp, cases, results, cached, measured, args.quick, args.trials)
-        report = study.write(run)
-        _write_common(tmp, study, args, run, report, cache, start)
+    with reservation:
+        cached = in_cache(cases, cache, args.retry_failed)
+        try:
+            results = run_study(cases, cache, jobs=args.jobs, progress=not args.quiet,
+                                retry_failed=args.retry_failed)  # fmt: skip
+        except Exception as exc:  # an unexpected error: report it, keep the finished cases
+            print(f"{prog}: error: {exc}; finished cases are cached in {cache}",
+                  file=sys.stderr)  # fmt: skip
+            return EXIT_FAILED
+        failed = [r for r in results if "failed" in r]
+        report = None
+
+        def write(tmp: Path) -> None:
+            nonlocal report
+            run = StudyRun(tmp, cases, results, cached, measured, args.quick, args.trials)
+            report = study.write(run)
+            _write_common(tmp, study, args, run, report, cache, start)
+
+        try:
+            reservation.publish(write)
+        except OutputWriteError as exc:
+            print(f"{prog}: error: {exc}; the cases are cached in {cache}", file=sys.stderr)
+            return EXIT_FAILED
+    assert report is not None
     if not args.quiet:
         if report.printed:
             print(report.printed)

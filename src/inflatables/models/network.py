@@ -8,12 +8,13 @@ network term and the contact term.
 
 Parameter choices (paper, "FEM Simulations for Type I Particles"):
 
-- ``u_l = 0.018 N*mm`` (docs/errata.md, 1), or, if ``youngs_modulus`` is given, u_l is
-  calibrated so that the network's effective small-strain modulus has that value. The
-  effective modulus is the particle network's own affine modulus n_s u_l / 6 times the
-  non-affine relaxation E / E_affine measured on a block in uniaxial tension at the same
-  mesh size. Use the modulus when changing the mesh size or the scale: at fixed u_l the
-  modulus falls as mesh_size^-3.
+- the network's small-strain Young's modulus is the physics, the mesh a numerical
+  choice: by default u_l is calibrated so that the network's effective modulus is the
+  paper's Y = 180 kPa whatever the mesh size (``youngs_modulus`` sets another); the
+  paper's literal ``u_l = 0.018 N*mm`` (docs/errata.md, 1) is ``u_l=0.018``, whose
+  modulus falls as mesh_size^-3 (202 kPa at 1 mm, 36 kPa at 2 mm). The effective modulus
+  is the particle network's own affine modulus n_s u_l / 6 times the non-affine
+  relaxation E / E_affine measured on a block in uniaxial tension at the same mesh size.
 - rough plates (:class:`~inflatables.models.contact.RoughContact`): sphere diameter
   ``d_s = 0.75 <l0>`` (mean rest length of the mesh edges), lattice spacing d_s,
   ``u_p = 5 u_l``.
@@ -21,7 +22,7 @@ Parameter choices (paper, "FEM Simulations for Type I Particles"):
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -40,20 +41,24 @@ from ..terms.springs import CONSTRUCTIONS, U_L_DEFAULT, SpringNetwork, spring_ne
 from ..units import mpa_to_kpa
 from .contact import FlatContact, RoughContact
 
+#: The network's default small-strain Young's modulus (MPa): the paper's Y = 6 C1 = 180 kPa.
+DEFAULT_MODULUS = 0.18
+
 
 @dataclass(frozen=True)
 class SpringModel:
     """Spring-network model parameters.
 
     a : softening parameter of Eq. 4, in [0, 1].
-    u_l : spring energy scale (N*mm), used when ``youngs_modulus`` is None.
-    youngs_modulus : target small-strain modulus (MPa) to calibrate u_l, or None.
+    u_l : spring energy scale (N*mm) taken literally, or None (the default) to calibrate it.
+    youngs_modulus : the network's small-strain Young's modulus (MPa) u_l is calibrated to
+        (None: ``DEFAULT_MODULUS``, the paper's 180 kPa); give u_l or this, not both.
     construction : ``"per-tet"`` (12 springs per tetrahedron) or ``"unique"``.
     contact : the plates (default: the paper's rough plates).
     """
 
     a: float = 0.0
-    u_l: float = U_L_DEFAULT
+    u_l: float | None = None
     youngs_modulus: float | None = None
     construction: str = "per-tet"
     contact: RoughContact | FlatContact = RoughContact()
@@ -66,8 +71,13 @@ class SpringModel:
     def __post_init__(self) -> None:
         if not (np.isfinite(self.a) and 0 <= self.a <= 1):
             raise ValueError(f"a = {self.a!r}: the softening parameter must lie in [0, 1]")
-        if not (np.isfinite(self.u_l) and self.u_l > 0):
+        if self.u_l is not None and not (np.isfinite(self.u_l) and self.u_l > 0):
             raise ValueError(f"u_l = {self.u_l!r} N*mm: must be > 0")
+        if self.u_l is not None and self.youngs_modulus is not None:
+            raise ValueError(
+                f"u_l = {self.u_l!r} N*mm and youngs_modulus = {self.youngs_modulus!r} MPa: "
+                "give one (u_l is taken literally, the modulus calibrates u_l), not both"
+            )
         if self.youngs_modulus is not None and not (
             np.isfinite(self.youngs_modulus) and self.youngs_modulus > 0
         ):
@@ -81,12 +91,23 @@ class SpringModel:
     def label(self) -> str:
         return f"{self.name}, a = {self.a:g}"
 
+    @property
+    def target_modulus(self) -> float | None:
+        """The modulus (MPa) u_l is calibrated to, or None when u_l is taken literally."""
+        if self.u_l is not None:
+            return None
+        return DEFAULT_MODULUS if self.youngs_modulus is None else self.youngs_modulus
+
     def describe(self) -> dict:
-        params = {k: v for k, v in asdict(self).items() if k != "contact"}
-        return {"model": self.name, **params, "contact": self.contact.describe()}
+        return {"model": self.name, "a": self.a, "u_l_Nmm": self.u_l,
+                "youngs_modulus_MPa": self.target_modulus, "construction": self.construction,
+                "contact": self.contact.describe()}  # fmt: skip
 
     def build(self, mesh: Mesh, particle: ParticleSpec) -> BuiltSpringModel:
-        calibration = calibrate_network(mesh, self.construction, self.u_l, self.youngs_modulus)
+        calibration = calibrate_network(
+            mesh, self.construction, U_L_DEFAULT if self.u_l is None else self.u_l,
+            self.target_modulus,
+        )  # fmt: skip
         network = spring_network(mesh, self.a, calibration.u_l, self.construction)
         l0 = mesh.mean_edge_length()
         scales = ContactScales(

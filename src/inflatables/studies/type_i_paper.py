@@ -40,6 +40,7 @@ from ..models.continuum import ContinuumModel
 from ..models.network import SpringModel
 from ..report import Section
 from ..study import Case
+from ..terms.springs import U_L_DEFAULT
 from ..units import psi_to_kpa
 from . import Study, StudyReport, StudyRun, register
 
@@ -86,8 +87,8 @@ def variants() -> dict[str, tuple[ParticleModel, dict]]:
         "neo-hookean": (ContinuumModel(material=PRESETS["paper-neo-hookean"]), PAPER_GEOMETRY),
         "yeoh": (ContinuumModel(), {}),
     }
-    for a in SPRING_A:
-        out[f"springs a={a:g}"] = (SpringModel(a=a), PAPER_GEOMETRY)
+    for a in SPRING_A:  # the paper's network as written: its literal u_l at the 1 mm mesh
+        out[f"springs a={a:g}"] = (SpringModel(a=a, u_l=U_L_DEFAULT), PAPER_GEOMETRY)
     return out
 
 
