@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import re
 
 import numpy as np
 import pytest
@@ -115,3 +116,51 @@ def test_duplicate_tests_are_rejected(tmp_path, rng):
         analyse_files([tmp_path / "x.csv", tmp_path / "y.csv"])
     fits = analyse_files([tmp_path / "x.csv"])
     assert summarise(fits)["tests"].tolist() == [1]
+
+
+def _write_record(path, d, f, columns=("pressure_kPa",), pressures=(0.0,)):
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["displacement_mm", "force_N", *columns, "sample", "repeat"])
+        for di, fi in zip(d, f, strict=True):
+            w.writerow([f"{di:.6f}", f"{fi:.6f}", *pressures, "a", 1])
+
+
+@pytest.mark.filterwarnings("error::RuntimeWarning")
+@pytest.mark.parametrize("contact", [2.5, 3.0, 3.5])
+def test_contact_late_in_a_record_is_found_and_a_short_window_refused(tmp_path, rng, capsys,
+                                                                      contact):  # fmt: skip
+    """A 0-4 mm record of k = 0.15 N/mm touching at 2.5-3.5 mm: less than the 2 mm window
+    follows contact, so analyze refuses it (exit 2, naming the file, the contact found and
+    what follows it) instead of fitting the flat lead-in; a window that fits is fitted."""
+    d, f = synthetic(rng, k=0.15, contact=contact, noise=0.002, travel=4.0)
+    path = tmp_path / f"late{contact}.csv"
+    _write_record(path, d, f)
+    assert main(["analyze", str(path), "--out", str(tmp_path / "o"), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert path.name in err and "follow the contact" in err
+    found = float(re.search(r"contact at ([0-9.]+) mm", err).group(1))
+    assert abs(found - contact) <= 0.04
+    window = 3.9 - contact
+    c, k, *_ = fit_test(d, f, window=window)
+    assert abs(c - contact) <= 0.04 and k == pytest.approx(0.15, rel=0.05)
+
+
+@pytest.mark.filterwarnings("error::RuntimeWarning")
+def test_a_record_without_contact_is_refused(tmp_path, rng, capsys):
+    d = np.arange(0.0, 4.0, 0.02)
+    _write_record(tmp_path / "air.csv", d, 0.002 * rng.standard_normal(d.size))
+    assert main(["analyze", str(tmp_path / "air.csv"), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "air.csv" in err and "no contact" in err and not (tmp_path / "o").exists()
+
+
+def test_pressure_columns_that_disagree_are_refused(tmp_path, rng, capsys):
+    d, f = synthetic(rng)
+    cols = ("pressure_kPa", "pressure_psi")
+    _write_record(tmp_path / "agree.csv", d, f, cols, (6.894757, 1.0))
+    assert analyse_files([tmp_path / "agree.csv"])[0].pressure_kpa == pytest.approx(6.894757)
+    _write_record(tmp_path / "both.csv", d, f, cols, (0.0, 1.0))
+    assert main(["analyze", str(tmp_path / "both.csv"), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "both.csv, line 2" in err and "disagree" in err

@@ -3,9 +3,12 @@ paper's physics."""
 
 from __future__ import annotations
 
+import csv
+
 import numpy as np
 import pytest
 
+from inflatables.cli import main
 from inflatables.geometry import TypeI
 from inflatables.meshing import mesh_particle
 from inflatables.models.continuum import ContinuumModel
@@ -120,3 +123,25 @@ def test_compression_increments_are_cut_when_they_do_not_converge():
     assert plain.solver_stats["cuts"] == 0 and cut.solver_stats["cuts"] >= 1  # measured 3
     assert np.isclose(cut.k0, plain.k0, rtol=1e-4)  # measured 8e-6
     assert len(cut.records[0].forces) == len(plain.records[0].forces)  # protocol closures only
+
+
+def _k0(tmp_path, name, pressures, jobs, mesh_size):
+    out = tmp_path / name
+    code = main(["simulate", "--mesh-size", str(mesh_size), "--pressures", pressures, "--jobs",
+                 str(jobs), "--no-vtu", "--quiet", "--out", str(out)])  # fmt: skip
+    assert code == 0
+    with open(out / "force_displacement.csv") as fh:
+        rows = [r for r in csv.DictReader(fh) if float(r["pressure_kPa"]) == 0]
+    return rows[0]["k_N_per_mm"], [r["force_N"] for r in rows]
+
+
+@pytest.mark.parametrize("mesh_size", [2.0, 1.0])
+def test_k0_does_not_depend_on_the_other_pressures_nor_on_jobs(tmp_path, mesh_size):
+    """The same p = 0 sweep whatever else is asked and however it runs: every compression
+    sweep starts from a fresh factoriser (it once inherited the inflation's shift and gave
+    0.18953 or 0.18832 N/mm on the 2 mm mesh depending on the pressures and --jobs)."""
+    runs = [("0,0.5psi", 1), ("0,0.2psi", 1), ("0,0.1,0.2psi", 1), ("0,0.2psi", 2)]
+    if mesh_size == 1.0:
+        runs = [("0,0.2psi", 1), ("0,0.2psi", 2)]
+    results = [_k0(tmp_path, f"run{i}", p, j, mesh_size) for i, (p, j) in enumerate(runs)]
+    assert all(r == results[0] for r in results), results  # identical to the last digit

@@ -80,16 +80,27 @@ def available_memory_mb() -> float:
         return math.inf
 
 
-def estimate(particle, continuum: bool, mesh_size: float, pressures: int, closures: int,
+def estimate(particle, order: int, mesh_size: float, pressures: int, closures: int,
              trials: int = 1, jobs: int = 1) -> Estimate:  # fmt: skip
-    """The size of ``trials`` curves of ``pressures`` pressures with ``closures`` steps."""
+    """The size of ``trials`` curves of ``pressures`` pressures with ``closures`` steps, for a
+    model on ``order``-node elements (1: the spring network's 4-node tetrahedra, 2: the
+    continuum's 10-node ones)."""
     n = nodes(particle, mesh_size)
-    c_m, c_t = (1.7e-3, 0.5) if continuum else (0.9e-3, 0.06)
+    c_m, c_t = (1.7e-3, 0.5) if order == 2 else (0.9e-3, 0.06)
     parallel = max(1, min(jobs, pressures))
     equilibria = trials * pressures * (1 + closures)
     per = c_t * (n / 1000) ** 1.3
     seconds = trials * per * (pressures + pressures * closures / parallel)
     return Estimate(n, 3 * n, equilibria, 150 + parallel * c_m * n ** (4 / 3), seconds)
+
+
+def estimate_case(case) -> Estimate:
+    """The size of one study case (:class:`~inflatables.study.Case`), run on one core."""
+    from .protocol import Protocol
+
+    closures = Protocol((0.0,), **dict(case.protocol)).closures(case.particle.radius)
+    return estimate(case.particle, case.model.mesh_options.order, case.mesh_size,
+                    len(case.pressures_kpa), len(closures))  # fmt: skip
 
 
 def check(est: Estimate, force: bool = False) -> None:

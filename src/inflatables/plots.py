@@ -13,6 +13,14 @@ import numpy as np  # noqa: E402
 from .units import kpa_to_psi, psi_to_kpa  # noqa: E402
 
 
+def error_bar_caption(n: int, what: str) -> str:
+    """What the error bars of ``n`` repeats (mesh realisations or tests) stand for."""
+    if n < 2:
+        return f"no error bars: one {what}"
+    at_least = "at least " if what == "test" else ""
+    return f"error bars: standard deviation over {at_least}{n} {what}s"
+
+
 def plot_stiffness(
     table: dict[str, np.ndarray], path: Path, title: str = "", errors: str = "mesh realisation"
 ) -> None:
@@ -32,11 +40,13 @@ def plot_stiffness(
     ax_k.set_ylabel("compressive stiffness k (N/mm)")
     n = int(np.asarray(table.get("trials", [1])).min())
     what = "mesh realisation" if errors == "mesh realisation" else "test"
-    fig.suptitle(
-        (title + "\n" if title else "") + f"error bars: standard deviation over "
-        f"{'at least ' if what == 'test' else ''}{n} {what}{'s' if n != 1 else ''}",
-        fontsize=9,
+    bars = (
+        f"no error bars: one {what}"
+        if n < 2
+        else f"error bars: standard deviation over "
+        f"{'at least ' if what == 'test' else ''}{n} {what}s"
     )
+    fig.suptitle((title + "\n" if title else "") + bars, fontsize=9)
     fig.savefig(path, dpi=150)
     plt.close(fig)
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -125,12 +125,18 @@ class SimulationResult:
             "particle": self.particle.describe(),
             "model": self.model.describe(),
             "protocol": {
-                **asdict(self.protocol),
                 "pressures_kPa": list(map(float, self.pressures_kpa)),
-                "pressures": None,
+                "pressures_psi": list(map(float, kpa_to_psi(self.pressures_kpa))),
+                "step_mm": self.protocol.step,
+                "max_strain_of_diameter": self.protocol.max_strain,
+                "fit_max_strain_of_diameter": self.protocol.fit_max_strain,
+                "fit_through_origin": self.protocol.fit_through_origin,
+                "top_fraction": self.protocol.top_fraction,
                 "closures_mm": list(map(float, self.protocol.closures(self.particle.radius))),
             },
-            "solver": self.solver.describe(),
+            "solver": self.solver.resolved(
+                self.model.default_solver, self.model.default_force_tol
+            ).describe(),
             "mesh_size_mm": self.mesh_size,
             "trials": [
                 {

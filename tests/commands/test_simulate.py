@@ -6,6 +6,7 @@ import csv
 import json
 import re
 import shlex
+import time
 from pathlib import Path
 
 import numpy as np
@@ -174,3 +175,107 @@ def test_bad_continuum_options_exit_2(tmp_path, capsys, args, words):
     code = main(["simulate", *args, "--mesh-size", "2", "--out", str(tmp_path / "x")])
     assert code == 2
     assert words in capsys.readouterr().err
+
+
+def test_inputs_record_what_ran_with_units(run_dir):
+    """inputs.json: the resolved solver (not null), no unit-less keys, the pressures in kPa
+    and psi (no null placeholder), the network's u_l and modulus with their units."""
+    inputs = json.loads((run_dir / "inputs.json").read_text())
+    assert "pressures" not in inputs["protocol"]
+    psi = np.array(inputs["protocol"]["pressures_kPa"]) / 6.894757293168361
+    assert inputs["protocol"]["pressures_psi"] == pytest.approx(psi) and psi[1] > 0
+    assert inputs["protocol"]["step_mm"] == 0.35
+    assert inputs["solver"]["method"] == "quasi-newton"
+    assert inputs["solver"]["force_tol_in_force_scale"] == 1e-12
+    assert {"max_time_s", "max_step_in_mean_rest_length"} <= set(inputs["solver"])
+    assert inputs["model"]["youngs_modulus_MPa"] == 0.18 and inputs["model"]["u_l_Nmm"] is None
+    assert inputs["trials"][0]["model"]["u_l_Nmm"] > 0  # the calibrated value
+
+    def keys(node):
+        if isinstance(node, dict):
+            for k, v in node.items():
+                yield k
+                yield from keys(v)
+        elif isinstance(node, list):
+            for v in node:
+                yield from keys(v)
+
+    for bare in ("u_l", "youngs_modulus", "max_time", "max_step", "step", "pressures"):
+        assert bare not in set(keys(inputs)), bare
+
+
+def test_one_mesh_realisation_promises_no_error_bars(run_dir):
+    from inflatables.plots import error_bar_caption
+
+    assert error_bar_caption(1, "mesh realisation") == "no error bars: one mesh realisation"
+    assert "over 3 mesh realisations" in error_bar_caption(3, "mesh realisation")
+
+
+@pytest.mark.parametrize(
+    "args, flag",
+    [
+        (["--model", "yeoh", "--a", "0.5"], "--a"),
+        (["--model", "yeoh", "--modulus", "100"], "--modulus"),
+        (["--model", "neo-hookean", "--springs", "unique"], "--springs"),
+        (["--constants", "30"], "--constants"),
+        (["--kappa-ratio", "300"], "--kappa-ratio"),
+        (["--symmetry", "full"], "--symmetry"),
+        (["--friction", "0.3"], "--friction"),
+        (["--model", "yeoh", "--contact", "rough", "--contact-stiffness", "30"],
+         "--contact-stiffness"),
+        (["--u-l", "0.018", "--modulus", "180"], "--u-l and --modulus"),
+    ],
+)  # fmt: skip
+def test_options_that_do_not_apply_are_refused(tmp_path, capsys, args, flag):
+    code = main(["simulate", *args, "--mesh-size", "2", "--out", str(tmp_path / "x")])
+    err = capsys.readouterr().err
+    assert code == 2 and flag in err and ("applies to" in err or "not both" in err), err
+    assert not (tmp_path / "x").exists() and not list(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (["--R-over-t", "-5"], ["--R-over-t", "-5", "> 0"]),
+        (["--R-over-t", "0.8"], ["--R-over-t 0.8", "R/t > 1"]),
+        (["--modulus", "-5"], ["--modulus", "-5 kPa", "> 0 kPa"]),
+        (["--t", "0"], ["--t", "0 mm"]),
+        (["--particle", "II", "--r-over-t", "3.5"], ["--r-over-t 3.5", "r/t <="]),
+        (["--cap-thickness", "6"], ["--cap-thickness 6", "allowed"]),
+    ],
+)  # fmt: skip
+def test_errors_name_the_options_as_typed(tmp_path, capsys, args, words):
+    code = main(["simulate", *args, "--out", str(tmp_path / "x")])
+    err = capsys.readouterr().err
+    assert code == 2 and all(w in err for w in words), err
+    assert "radius R =" not in err and "youngs_modulus" not in err
+
+
+def test_the_network_holds_what_a_user_tries_first_on_a_coarse_mesh(tmp_path):
+    """``--mesh-size 2`` with the default network: its modulus stays the paper's 180 kPa
+    (u_l recalibrated) and the particle holds 0.5 psi; the paper's literal u_l
+    (``--u-l 0.018``) is 36 kPa on that mesh, as inputs.json reports."""
+    assert main(["simulate", "--mesh-size", "2", "--pressures", "0,0.5psi", "--no-vtu",
+                 "--quiet", "--out", str(tmp_path / "default")]) == 0  # fmt: skip
+    model = json.loads((tmp_path / "default" / "inputs.json").read_text())["trials"][0]["model"]
+    assert model["effective_modulus_kPa"] == pytest.approx(180.0, rel=1e-9)
+    assert main(["simulate", "--mesh-size", "2", "--u-l", "0.018", "--pressures", "0kPa",
+                 "--no-vtu", "--quiet", "--out", str(tmp_path / "literal")]) == 0  # fmt: skip
+    model = json.loads((tmp_path / "literal" / "inputs.json").read_text())["trials"][0]["model"]
+    assert model["u_l_Nmm"] == 0.018 and model["effective_modulus_kPa"] == pytest.approx(36, abs=2)
+
+
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (["--mesh-size", "0.05"], ["MB of memory", "--force"]),
+        (["--mesh-size", "2", "--step", "1e-4"], ["220011 equilibria", "--step", "--force"]),
+    ],
+)
+def test_runs_too_big_for_the_machine_are_refused_with_the_estimate(tmp_path, capsys, args,
+                                                                     words):  # fmt: skip
+    start = time.perf_counter()
+    assert main(["simulate", *args, "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    assert time.perf_counter() - start < 5 and all(w in err for w in words), err
+    assert not list(tmp_path.iterdir())

@@ -188,3 +188,19 @@ def test_retry_failed_recomputes_only_the_cached_failures(tmp_path):
     again = run_study([good, bad], cache, retry_failed=True)
     assert paths[0].stat().st_mtime_ns == mtimes[0] and paths[1].stat().st_mtime_ns > mtimes[1]
     assert again[0] == first[0] and "failed" in again[1]
+
+
+def test_a_study_says_what_it_will_compute_and_how_long(tmp_path, monkeypatch, capsys):
+    from inflatables import studies
+    from inflatables.cli import main
+
+    monkeypatch.setitem(
+        studies.STUDIES,
+        "tiny",
+        studies.Study("tiny", "tiny", lambda quick, trials: small_cases()[:2]),
+    )
+    assert main(["study", "tiny", "--out", str(tmp_path / "tiny")]) == 0
+    err = capsys.readouterr().err
+    assert "estimate: 2 cases, 2 to compute (0 cached), about" in err
+    assert main(["study", "tiny", "--out", str(tmp_path / "tiny")]) == 0
+    assert "2 cases, 0 to compute (2 cached)" in capsys.readouterr().err

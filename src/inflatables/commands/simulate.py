@@ -415,7 +415,7 @@ def run(args: argparse.Namespace) -> int:
                     "fit_through_origin": args.fit_through_origin}  # fmt: skip
         closures = Protocol((0.0,), **protocol).closures(spec.radius)
         jobs = args.jobs or min(os.cpu_count() or 1, 4)
-        size = estimate(spec, args.model != "springs", args.mesh_size,
+        size = estimate(spec, model.mesh_options.order, args.mesh_size,
                         len(set(pressures) | {0.0}), len(closures), args.trials, jobs)  # fmt: skip
         check(size, args.force)
         reservation = reserve(args.out)

@@ -93,6 +93,8 @@ def run_named(study: Study, args: argparse.Namespace, prog: str) -> int:
         return EXIT_BAD_INPUT
     with reservation:
         cached = in_cache(cases, cache, args.retry_failed)
+        if not args.quiet:
+            _print_estimate(cases, cached, args.jobs)
         try:
             results = run_study(cases, cache, jobs=args.jobs, progress=not args.quiet,
                                 retry_failed=args.retry_failed)  # fmt: skip
@@ -129,6 +131,16 @@ def run_named(study: Study, args: argparse.Namespace, prog: str) -> int:
             print(f"  {r['label']}: {r['failed'][:300]}", file=sys.stderr)
         return EXIT_FAILED
     return EXIT_OK
+
+
+def _print_estimate(cases, cached: list[bool], jobs: int) -> None:
+    """The study's cost before it runs: cases to compute and the time they take."""
+    from ..estimates import duration, estimate_case
+
+    todo = [c for c, hit in zip(cases, cached, strict=True) if not hit]
+    seconds = sum(estimate_case(c).seconds for c in todo) / max(1, min(jobs, len(todo) or 1))
+    print(f"estimate: {len(cases)} cases, {len(todo)} to compute ({len(cases) - len(todo)} "
+          f"cached), about {duration(seconds)} with --jobs {jobs}", file=sys.stderr)  # fmt: skip
 
 
 def _write_common(tmp: Path, study: Study, args, run: StudyRun, report, cache: Path,

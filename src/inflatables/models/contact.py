@@ -18,7 +18,7 @@ reports (:class:`~inflatables.contracts.ContactScales`):
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -77,7 +77,9 @@ class RoughContact:
             raise ValueError(f"contact_ratio = {self.contact_ratio!r}: must be > 0")
 
     def describe(self) -> dict:
-        return {"contact": self.name, **asdict(self)}
+        return {"contact": self.name, "sphere_diameter_in_mean_rest_length": self.sphere_factor,
+                "u_p_in_u_l": self.contact_ratio,
+                "lattice_offset_in_sphere_diameters": list(self.lattice_offset)}  # fmt: skip
 
     def build(self, mesh: Mesh, particle: ParticleSpec, scales: ContactScales) -> RoughPlates:
         if scales.mirrored and not all(2 * v == round(2 * v) for v in self.lattice_offset):
@@ -119,7 +121,8 @@ class FlatContact:
             )
 
     def describe(self) -> dict:
-        return {"contact": self.name, **asdict(self)}
+        return {"contact": self.name, "friction": self.friction,
+                "contact_stiffness_in_E_per_mesh_size": self.contact_stiffness}  # fmt: skip
 
     def build(self, mesh: Mesh, particle: ParticleSpec, scales: ContactScales) -> FlatPlates:
         k_n = self.contact_stiffness * scales.youngs_modulus / scales.mesh_size

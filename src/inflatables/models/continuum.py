@@ -20,7 +20,7 @@ modulus, h the mesh size; or the paper's rough plates,
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -70,7 +70,11 @@ class ContinuumModel:
         return self.name
 
     def describe(self) -> dict:
-        return {"model": self.name, "material": asdict(self.material),
+        m = self.material
+        material = {"law": m.law, "constants": list(m.constants),
+                    "constant_units": list(m.definition.constant_units(len(m.constants))),
+                    "kappa_ratio": m.kappa_ratio, "source": m.source}  # fmt: skip
+        return {"model": self.name, "material": material,
                 "contact": self.contact.describe(), "symmetry": self.symmetry,
                 "order": self.order}  # fmt: skip
 

@@ -228,7 +228,7 @@ class SolverStats:
             setattr(self, f.name, max(a, b) if f.name == "max_force" else a + b)
 
     def as_dict(self) -> dict:
-        """The counters, with the unit of the largest residual force in its key."""
-        out = asdict(self)
-        out["max_force_N"] = out.pop("max_force")
-        return out
+        """The counters, with units in the key names."""
+        units = {"max_force": "max_force_N", "t_factor": "t_factor_s", "t_solve": "t_solve_s",
+                 "t_hessian": "t_hessian_s"}  # fmt: skip
+        return {units.get(k, k): v for k, v in asdict(self).items()}

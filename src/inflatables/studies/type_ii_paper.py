@@ -9,8 +9,10 @@ scaled by 1.25, 1.5 and 2. Pressures 0 to 2.75 psi (the measurements reach 0.7 t
 psi) in 0.25 psi steps; a particle that balloons earlier keeps the pressures it holds.
 The mesh size is ``FULL_MESH_MM`` = 2 mm times the scale (one 10-node element through the
 2 mm walls of A-G; ``benchmarks/type_ii_convergence.py`` compares A at 1.5 mm), so every
-label costs about one type I curve at 1 mm. ``quick`` uses the same mesh and 0, 0.25,
-0.5 psi. The report draws Figs. 7 and 8 and, with ``--experiments``, the measured curves.
+label costs about one type I curve at 1 mm. ``quick`` is a smoke test of the whole study
+in a few minutes: ``QUICK_MESH_MM`` = 3 mm times the scale and 0 and 0.25 psi (too coarse
+for numbers). The report draws Figs. 7 and 8 and, with ``--experiments``, the measured
+curves.
 """
 
 from __future__ import annotations
@@ -29,6 +31,9 @@ from . import Study, StudyReport, StudyRun, add_radius_ratio, register, write_su
 
 #: Mesh size (mm) of the unscaled particles in ``type-ii-paper``.
 FULL_MESH_MM = 2.0
+#: The same for ``--quick``, a smoke test of the whole study (a few minutes on 2 cores; too
+#: coarse for numbers: one 10-node element through walls of 1 to 4 mm).
+QUICK_MESH_MM = 3.0
 #: label: (r/t, Ra/t, R/t, H/t, scale)
 TYPE_II_LABELS = {
     "A": (1.5, 6, 10, 5, 1.0),
@@ -56,9 +61,9 @@ def type_ii_particle(label: str) -> TypeII:
 
 
 def type_ii_paper(quick: bool = False) -> list[Case]:
-    psi = np.array([0.0, 0.25, 0.5]) if quick else np.arange(0.0, 2.751, 0.25)
+    psi = np.array([0.0, 0.25]) if quick else np.arange(0.0, 2.751, 0.25)
     pressures = tuple(float(p) for p in psi_to_kpa(psi))
-    mesh = FULL_MESH_MM
+    mesh = QUICK_MESH_MM if quick else FULL_MESH_MM
     continuum = ContinuumModel()
     # The network is calibrated to the same small-strain modulus as the continuum's
     # material (u_l from E, so the result does not depend on the mesh size).

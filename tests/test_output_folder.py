@@ -1,0 +1,142 @@
+"""The output folder: checked before computing, one run at a time, the user's files kept,
+stale temporaries cleaned, the umask's permissions, and a rescue when writing fails late."""
+
+from __future__ import annotations
+
+import csv
+import errno
+import os
+import stat
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from inflatables import output_folder
+from inflatables.cli import main
+from inflatables.output_folder import OutputError, reserve
+
+
+def measured_test(folder: Path, k: float = 0.15) -> Path:
+    """One synthetic force-displacement test file (contact at 0.5 mm of a 3 mm record)."""
+    d = np.arange(0.0, 3.0 + 1e-9, 0.02)
+    f = k * np.maximum(d - 0.5, 0.0) + 0.001 * np.random.default_rng(3).standard_normal(d.size)
+    path = folder / "test.csv"
+    with open(path, "w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(["displacement_mm", "force_N", "pressure_kPa", "sample", "repeat"])
+        writer.writerows([a, b, 0.0, 1, 1] for a, b in zip(d, f, strict=True))
+    return path
+
+
+def analyze(data: Path, out: Path) -> int:
+    return main(["analyze", str(data), "--out", str(out), "--quiet"])
+
+
+def test_an_output_under_a_file_is_refused_before_computing(tmp_path, capsys):
+    (tmp_path / "notes.txt").write_text("a file")
+    start = time.perf_counter()
+    code = main(["simulate", "--out", str(tmp_path / "notes.txt" / "run"), "--quiet"])
+    assert code == 2 and time.perf_counter() - start < 5  # before the mesh, not after
+    err = capsys.readouterr().err
+    assert "notes.txt is a file" in err
+    assert sorted(os.listdir(tmp_path)) == ["notes.txt"]
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only folders")
+def test_a_read_only_location_is_refused_before_computing(tmp_path, capsys):
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    locked.chmod(0o555)
+    try:
+        code = analyze(measured_test(tmp_path), locked / "out")
+        assert code == 2 and "cannot write" in capsys.readouterr().err
+    finally:
+        locked.chmod(0o755)
+
+
+def test_a_cache_that_is_a_file_is_bad_input(tmp_path, capsys):
+    (tmp_path / "cache").write_text("not a folder")
+    code = main(["study", "type-i-paper", "--quick", "--cache", str(tmp_path / "cache"),
+                 "--out", str(tmp_path / "out"), "--quiet"])  # fmt: skip
+    assert code == 2 and "--cache" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_rerun_keeps_the_users_files_and_replaces_ours(tmp_path):
+    data, out = measured_test(tmp_path), tmp_path / "out"
+    assert analyze(data, out) == 0
+    (out / "my_notes.txt").write_text("mine")
+    (out / "k_vs_p.png").unlink()  # ours; a re-run writes it again
+    assert analyze(data, out) == 0
+    assert (out / "my_notes.txt").read_text() == "mine" and (out / "k_vs_p.png").exists()
+    assert not list(out.glob(".inflatables-*")) and not list(tmp_path.glob(".out.*"))
+
+
+def test_a_folder_held_by_another_run_is_refused(tmp_path, capsys):
+    out = tmp_path / "out"
+    with reserve(out):  # another run holds it
+        assert analyze(measured_test(tmp_path), out) == 2
+        assert "another inflatables run" in capsys.readouterr().err
+    assert analyze(measured_test(tmp_path), out) == 0  # released: now it may
+
+
+def test_two_processes_into_one_folder_one_is_refused(tmp_path):
+    """Two real runs at once into the same --out: the second is refused (exit 2) while the
+    first, a few seconds long, finishes and writes the folder."""
+    out = tmp_path / "out"
+    args = [sys.executable, "-m", "inflatables.cli", "simulate", "--mesh-size", "1",
+            "--pressures", "0,0.2,0.4psi", "--no-vtu", "--quiet", "--out", str(out)]  # fmt: skip
+    first = subprocess.Popen(args, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 60
+    while not (tmp_path / ".out.lock").exists() and time.time() < deadline:
+        time.sleep(0.05)
+    second = subprocess.run(args, capture_output=True, text=True, timeout=120)
+    assert first.wait(300) == 0
+    assert second.returncode == 2 and "another inflatables run" in second.stderr
+    assert (out / "results.csv").exists() and not (tmp_path / ".out.lock").exists()
+
+
+def test_stale_temporaries_of_killed_runs_are_cleaned(tmp_path):
+    out = tmp_path / "out"
+    stale = tmp_path / ".out.inflatables-12345-abcd1234"  # a run killed while writing
+    legacy = tmp_path / ".out.k2j3h4g5"  # the same from inflatables 0.1
+    for folder in (stale, legacy):
+        folder.mkdir()
+        (folder / "results.csv").write_text("pressure_kPa\n0\n")
+    foreign = tmp_path / ".out.notours1"
+    foreign.mkdir()
+    (foreign / "thesis.tex").write_text("not ours")
+    assert analyze(measured_test(tmp_path), out) == 0
+    assert not stale.exists() and not legacy.exists() and (foreign / "thesis.tex").exists()
+
+
+def test_folders_are_created_with_the_umasks_permissions(tmp_path):
+    old = os.umask(0o022)
+    try:
+        assert analyze(measured_test(tmp_path), tmp_path / "out") == 0
+    finally:
+        os.umask(old)
+    mode = stat.S_IMODE((tmp_path / "out").stat().st_mode)
+    assert mode == 0o755, oct(mode)
+
+
+def test_a_late_write_failure_keeps_the_results_and_says_where(tmp_path, monkeypatch, capsys):
+    def disk_full(self, tmp):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(output_folder.Reservation, "_publish", disk_full)
+    code = analyze(measured_test(tmp_path), tmp_path / "out")
+    err = capsys.readouterr().err
+    assert code == 3 and "No space left" in err and "written to" in err
+    rescued = Path(err.split("written to ")[1].split(" instead")[0])
+    assert (rescued / "summary.csv").exists() and (rescued / "tests.csv").exists()
+    assert not (tmp_path / "out").exists()
+
+
+def test_check_names_the_problem():
+    with pytest.raises(OutputError, match="exists and is not a folder"):
+        output_folder.check_output_folder(Path(__file__))
