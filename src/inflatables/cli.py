@@ -8,6 +8,7 @@ cannot hold, a minimiser that did not converge, a meshing failure).
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 
 from . import __version__
@@ -44,7 +45,19 @@ def main(argv: list[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # --help, or an option argparse refused (it printed why)
         return int(exc.code or 0)
-    return COMMANDS[args.command].run(args)
+    previous = signal.signal(signal.SIGTERM, _terminated)  # clean up as for Ctrl-C
+    try:
+        return COMMANDS[args.command].run(args)
+    except KeyboardInterrupt:
+        print(f"inflatables {args.command}: interrupted; nothing was written (cases a study "
+              "finished stay in its cache)", file=sys.stderr)  # fmt: skip
+        return 130
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _terminated(signum, frame) -> None:
+    raise KeyboardInterrupt
 
 
 if __name__ == "__main__":  # pragma: no cover

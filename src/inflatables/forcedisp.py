@@ -138,6 +138,15 @@ def read_test_csv(path: Path) -> dict:
     path = Path(path)
     if not path.is_file():
         raise DataError(f"{path}: file not found")
+    try:
+        return _read_test_csv(path)
+    except UnicodeDecodeError:
+        raise DataError(f"{path}: not a text (CSV) file") from None
+    except csv.Error as exc:
+        raise DataError(f"{path}: not a CSV file ({exc})") from None
+
+
+def _read_test_csv(path: Path) -> dict:
     with open(path, newline="") as fh:
         reader = csv.DictReader(fh)
         columns = reader.fieldnames or []

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import signal
 from typing import Any
 
 import numpy as np
@@ -56,6 +57,7 @@ def gmsh_session():
 
     if gmsh.isInitialized():
         raise MeshingError("gmsh is already initialised by the caller; finalise it first")
+    handlers = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
     gmsh.initialize(readConfigFiles=False, interruptible=False)
     try:
         gmsh.option.setNumber("General.Terminal", 0)
@@ -65,6 +67,11 @@ def gmsh_session():
         yield gmsh
     finally:
         gmsh.finalize()
+        for sig, handler in handlers.items():  # gmsh resets them in C; put ours back
+            try:
+                signal.signal(sig, handler if handler is not None else signal.SIG_DFL)
+            except ValueError:  # not the main thread: signals are not ours to set
+                pass
 
 
 # -- 1. the builder ---------------------------------------------------------------------

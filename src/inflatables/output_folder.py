@@ -2,12 +2,13 @@
 whole or not at all, and never at the expense of files inflatables did not write.
 
 A run first **reserves** its folder (:func:`reserve`): the folder (or the nearest folder
-above it that exists) must be a directory this process can write in, a folder that
-exists must be empty or one written by inflatables (it holds our ``inputs.json``), and
-no other run may hold it: a lock file ``.NAME.lock`` beside it (``flock``) is taken for
-the whole run, and a second run into the same folder is refused with the process that
-holds it. With the lock held, temporary folders of earlier runs that were killed
-(``.NAME.inflatables-*`` beside it) are removed.
+above it that exists) must be a directory this process can write in, a folder that exists
+must be empty or one written by inflatables (it holds our ``inputs.json``), and no other
+run may hold it: a lock file ``.NAME.lock`` beside it (a POSIX lock, released by the
+system when the process ends, however it ends) is taken for the whole run, and a second
+run into the same folder is refused with the process that holds it. With the lock held,
+temporary folders of earlier runs that were killed (``.NAME.inflatables-*`` beside it) are
+removed.
 
 Outputs are then written into a fresh temporary sibling and **published**
 (:meth:`Reservation.publish`): a new folder is renamed into place; into an existing one
@@ -166,8 +167,8 @@ class Reservation:
             except OSError as exc:
                 self._unmake_parents()
                 raise OutputError(f"--out {self.out}: cannot lock it ({exc.strerror})") from None
-            try:
-                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            try:  # a POSIX lock belongs to this process: forked workers do not inherit it
+                fcntl.lockf(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except OSError as exc:
                 holder = os.pread(fd, 64, 0).decode(errors="replace").strip() or "?"
                 os.close(fd)

@@ -26,7 +26,6 @@ import multiprocessing
 import os
 import time
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from functools import partial
 
@@ -355,6 +354,22 @@ def compress(exp: Experiment, pressure: float, x_inflated: np.ndarray) -> Sweep:
     return Sweep(np.array(forces), np.array(others), iterations, state.x, stats)
 
 
+def _worker_init() -> None:
+    """Worker initialiser: the run that forked this worker handles Ctrl-C and SIGTERM (it
+    ends the pool), and the worker ends when that run dies, however it dies (Linux's
+    PR_SET_PDEATHSIG), so a killed run leaves no orphan computing on."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    try:
+        import ctypes
+
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+
+
 def _compress_task(exp: Experiment, task: tuple[int, float, np.ndarray]) -> tuple[int, Sweep]:
     i, pressure, x_inflated = task
     return i, compress(exp, pressure, x_inflated)
@@ -367,10 +382,17 @@ def compress_all(exp: Experiment, inflated: list[Inflated], jobs: int, tick) -> 
     sweeps: dict[int, Sweep] = {}
     if jobs > 1 and len(tasks) > 1 and "fork" in multiprocessing.get_all_start_methods():
         ctx = multiprocessing.get_context("fork")
-        with ProcessPoolExecutor(max_workers=min(jobs, len(tasks)), mp_context=ctx) as pool:
-            for i, sweep in pool.map(partial(_compress_task, exp), tasks):
+        pool = ctx.Pool(min(jobs, len(tasks)), initializer=_worker_init)
+        try:
+            for i, sweep in pool.imap_unordered(partial(_compress_task, exp), tasks):
                 sweeps[i] = sweep
                 tick(len(exp.closures))
+            pool.close()
+        except BaseException:  # an error, Ctrl-C or SIGTERM: stop the workers now
+            pool.terminate()
+            raise
+        finally:
+            pool.join()
     else:
         for i, p, x in tasks:
             sweeps[i] = compress(exp, p, x)

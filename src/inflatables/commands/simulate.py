@@ -355,10 +355,11 @@ def model_from_args(args: argparse.Namespace):
             contact=contact_from_args(args, "rough"),
         )  # fmt: skip
     kappa = 1000.0 if args.kappa_ratio is None else args.kappa_ratio
+    material_constants: tuple[float, ...] = ()
     try:
         if args.constants is not None:
-            material = Material(args.model, constants_from_args(args.constants, args.model),
-                                kappa_ratio=kappa)  # fmt: skip
+            material_constants = constants_from_args(args.constants, args.model)
+            material = Material(args.model, material_constants, kappa_ratio=kappa)
         else:
             preset = args.material or DEFAULT_PRESET.get(args.model)
             if preset is None:
@@ -368,7 +369,15 @@ def model_from_args(args: argparse.Namespace):
                 raise ValueError(f"--material {preset} is a {material.law} law, not {args.model}")
     except ValueError as exc:
         text = str(exc)
-        raise ValueError(text if text.startswith("--") else f"--constants: {text}") from None
+        if text.startswith("--"):
+            raise
+        # the law's own check is in MPa: say it in the units the constants were typed in
+        if "shear modulus" in text:
+            mu = float(mpa_to_kpa(get_law(args.model).shear_modulus(material_constants)))
+            text = f"the small-strain shear modulus is {mu:g} kPa; it must be > 0"
+        else:
+            text = text.split(": ", 1)[-1]
+        raise ValueError(f"--constants {args.constants}: {text}") from None
     return ContinuumModel(material=material, contact=contact_from_args(args, "flat"),
                           symmetry=args.symmetry or "eighth")  # fmt: skip
 
@@ -394,7 +403,16 @@ def _describe(result, args) -> None:
               f"{t['cavity_volume_mm3'][i]:9.1f} {t['top1_strain'][i]:7.4f}")  # fmt: skip
 
 
+#: Parameters whose names the library's messages start with -> the options that set them.
+TYPED = {"mesh_size": "--mesh-size", "fit_max_strain": "--fit-max-strain",
+         "max_strain": "--max-strain", "step": "--step", "trials": "--trials",
+         "seed": "--seed", "force_tol": "--force-tol", "solver": "--solver"}  # fmt: skip
+
+
 def _fail(message: str, code: int) -> int:
+    name = message.split(" = ", 1)[0]
+    if name in TYPED:  # name the option as typed, not the parameter behind it
+        message = f"{TYPED[name]}{message[len(name) :].replace(' = ', ' ', 1)}"
     print(f"inflatables simulate: error: {message}", file=sys.stderr)
     return code
 
