@@ -6,6 +6,7 @@ from __future__ import annotations
 import csv
 import errno
 import os
+import signal
 import stat
 import subprocess
 import sys
@@ -140,3 +141,43 @@ def test_a_late_write_failure_keeps_the_results_and_says_where(tmp_path, monkeyp
 def test_check_names_the_problem():
     with pytest.raises(OutputError, match="exists and is not a folder"):
         output_folder.check_output_folder(Path(__file__))
+
+
+def _start_long_run(out: Path) -> subprocess.Popen:
+    args = [sys.executable, "-m", "inflatables.cli", "simulate", "--model", "yeoh",
+            "--mesh-size", "2", "--pressures", "0:1:11psi", "--jobs", "2", "--no-vtu",
+            "--quiet", "--out", str(out)]  # fmt: skip
+    proc = subprocess.Popen(args, stderr=subprocess.PIPE, text=True)
+    lock = out.parent / f".{out.name}.lock"
+    deadline = time.time() + 60
+    while not lock.exists() and time.time() < deadline:
+        time.sleep(0.05)
+    time.sleep(3)  # into the computation (the compressions run in two workers)
+    return proc
+
+
+def _workers_of(out: Path) -> list[str]:
+    found = subprocess.run(["pgrep", "-f", f"--out {out}"], capture_output=True, text=True)
+    return found.stdout.split()
+
+
+def test_sigterm_ends_a_run_cleanly(tmp_path):
+    """A scheduler's SIGTERM (as Ctrl-C): exit 130, the lock released, nothing written,
+    no worker left computing."""
+    out = tmp_path / "out"
+    proc = _start_long_run(out)
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(60) == 130 and "interrupted" in proc.stderr.read()
+    time.sleep(0.5)
+    assert os.listdir(tmp_path) == [] and _workers_of(out) == []
+
+
+def test_a_killed_run_leaves_no_workers_and_the_folder_usable(tmp_path):
+    out = tmp_path / "out"
+    proc = _start_long_run(out)
+    proc.kill()
+    proc.wait(60)
+    time.sleep(1)
+    assert _workers_of(out) == []  # the compression workers died with it
+    assert analyze(measured_test(tmp_path), out) == 0  # its lock is not held by anyone
+    assert not (tmp_path / ".out.lock").exists()

@@ -34,6 +34,8 @@ from pathlib import Path
 
 MARKER = "inputs.json"
 JOURNAL = ".inflatables-publishing.json"
+#: Folders this process holds: POSIX locks do not conflict within one process.
+_HELD: set[Path] = set()
 
 
 class OutputError(RuntimeError):
@@ -160,6 +162,12 @@ class Reservation:
             self._made.append(folder)
 
     def acquire(self) -> Reservation:
+        key = self.out.resolve()
+        if key in _HELD:
+            raise OutputError(
+                f"--out {self.out}: another inflatables run (in this process, {os.getpid()}) "
+                "is writing this folder; wait for it to finish or choose another folder"
+            )
         self._make_parents()
         while True:
             try:
@@ -189,6 +197,7 @@ class Reservation:
         os.ftruncate(fd, 0)
         os.pwrite(fd, str(os.getpid()).encode(), 0)
         self._fd = fd
+        _HELD.add(key)
         self._clean_stale()
         return self
 
@@ -200,6 +209,7 @@ class Reservation:
                 pass
             os.close(self._fd)
             self._fd = None
+            _HELD.discard(self.out.resolve())
         self._unmake_parents()
 
     def _unmake_parents(self) -> None:
