@@ -199,8 +199,8 @@ def add_args(p: argparse.ArgumentParser) -> None:
     )
     g = p.add_argument_group("protocol and numerics")
     g.add_argument("--pressures", default=PAPER_PRESSURES,
-                   help="comma list or start:stop:count with a unit, kPa or psi "
-                   f"(default {PAPER_PRESSURES})")  # fmt: skip
+                   help="comma list or start:stop:count with a unit, kPa or psi; run in "
+                   f"increasing order, 0 added if missing (default {PAPER_PRESSURES})")  # fmt: skip
     g.add_argument(
         "--trials",
         type=number(low=1, integer=True),
