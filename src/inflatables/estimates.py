@@ -23,6 +23,8 @@ import math
 import os
 from dataclasses import dataclass
 
+from .geometry import TypeI, TypeII
+
 #: Refuse runs whose estimated peak memory exceeds this fraction of the available memory.
 MEMORY_FRACTION = 0.5
 #: Refuse runs with more equilibria than this (a paper curve has 77).
@@ -58,7 +60,7 @@ def duration(seconds: float) -> str:
     return f"{seconds / 86400:.0f} days"
 
 
-def nodes(particle, mesh_size: float) -> int:
+def nodes(particle: TypeI | TypeII, mesh_size: float) -> int:
     """Estimated number of mesh nodes of ``particle`` at ``mesh_size`` (mm)."""
     volume = particle.solid_volume()
     h = float(mesh_size)
@@ -80,7 +82,7 @@ def available_memory_mb() -> float:
         return math.inf
 
 
-def estimate(particle, order: int, mesh_size: float, pressures: int, closures: int,
+def estimate(particle: TypeI | TypeII, order: int, mesh_size: float, pressures: int, closures: int,
              trials: int = 1, jobs: int = 1) -> Estimate:  # fmt: skip
     """The size of ``trials`` curves of ``pressures`` pressures with ``closures`` steps, for a
     model on ``order``-node elements (1: the spring network's 4-node tetrahedra, 2: the
