@@ -48,12 +48,26 @@ def main(argv: list[str] | None = None) -> int:
     previous = signal.signal(signal.SIGTERM, _terminated)  # clean up as for Ctrl-C
     try:
         return COMMANDS[args.command].run(args)
+    except Exception as exc:
+        if not _interrupted(exc):
+            raise
     except KeyboardInterrupt:
-        print(f"inflatables {args.command}: interrupted; nothing was written (cases a study "
-              "finished stay in its cache)", file=sys.stderr)  # fmt: skip
-        return 130
+        pass
     finally:
         signal.signal(signal.SIGTERM, previous)
+    print(f"inflatables {args.command}: interrupted; nothing was written (cases a study "
+          "finished stay in its cache)", file=sys.stderr)  # fmt: skip
+    return 130
+
+
+def _interrupted(exc: BaseException | None) -> bool:
+    """Whether ``exc`` comes from Ctrl-C or SIGTERM: an interrupt raised inside a compiled
+    kernel reaches Python as a SystemError whose context is the KeyboardInterrupt."""
+    while exc is not None:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        exc = exc.__cause__ or exc.__context__
+    return False
 
 
 def _terminated(signum, frame) -> None:

@@ -58,7 +58,14 @@ def add_run_args(p: argparse.ArgumentParser) -> None:
 
 
 def add_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("name", choices=sorted(STUDIES), help="the study")
+    p.add_argument(
+        "name",
+        choices=sorted(STUDIES),
+        help="the study: "
+        + "; ".join(
+            f"{name}: {s.description}" for name, s in sorted(STUDIES.items()) if s.description
+        ),
+    )
     add_run_args(p)
 
 

@@ -27,6 +27,7 @@ import numpy as np
 from ..analysis import particle_size, principal_stretches
 from ..contracts import (
     ContactScales,
+    ContactSpec,
     ContactTerm,
     MeshOptions,
     ParticleSpec,
@@ -37,7 +38,7 @@ from ..materials import PRESETS, Material
 from ..mesh import Mesh
 from ..terms.hyperelastic import Hyperelastic, hyperelastic
 from ..units import mpa_to_kpa
-from .contact import FlatContact, RoughContact, equivalent_spring_energy, whole_mean_edge_length
+from .contact import FlatContact, equivalent_spring_energy, whole_mean_edge_length
 
 
 @dataclass(frozen=True)
@@ -45,7 +46,7 @@ class ContinuumModel:
     """Continuum model parameters (see the module docstring)."""
 
     material: Material = field(default_factory=lambda: PRESETS["ecoflex-0050-yeoh"])
-    contact: RoughContact | FlatContact = FlatContact()
+    contact: ContactSpec = FlatContact()
     symmetry: str = "eighth"
     order: int = 2
 

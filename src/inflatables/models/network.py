@@ -30,6 +30,7 @@ from ..analysis import particle_size
 from ..calibration import NetworkCalibration, calibrate_network
 from ..contracts import (
     ContactScales,
+    ContactSpec,
     ContactTerm,
     MeshOptions,
     ParticleSpec,
@@ -39,7 +40,7 @@ from ..contracts import (
 from ..mesh import Mesh
 from ..terms.springs import CONSTRUCTIONS, U_L_DEFAULT, SpringNetwork, spring_network
 from ..units import mpa_to_kpa
-from .contact import FlatContact, RoughContact
+from .contact import RoughContact
 
 #: The network's default small-strain Young's modulus (MPa): the paper's Y = 6 C1 = 180 kPa.
 DEFAULT_MODULUS = 0.18
@@ -61,7 +62,7 @@ class SpringModel:
     u_l: float | None = None
     youngs_modulus: float | None = None
     construction: str = "per-tet"
-    contact: RoughContact | FlatContact = RoughContact()
+    contact: ContactSpec = RoughContact()
 
     name = "springs"
     default_solver = "quasi-newton"

@@ -53,46 +53,6 @@ class StudyReport:
     printed: str = ""
 
 
-def _no_measurements(path: Path) -> None:
-    raise ValueError("--experiments: this study has no measurements to compare with")
-
-
-@dataclass(frozen=True, eq=False)
-class Study:
-    """A registered study.
-
-    name : the name ``inflatables study NAME`` takes.
-    title : the report's title.
-    cases : ``cases(quick, trials)`` -> the cases (``trials``: N_r mesh realisations
-        where the study has them, else None).
-    write : ``write(run)`` -> :class:`StudyReport`; writes the study's tables and figures
-        into ``run.folder`` (default :func:`write_summary`).
-    measurements : ``measurements(path)`` reads the data of ``--experiments PATH``.
-    has_trials : whether the study takes ``--trials``.
-    estimate : one line on how long the full and the quick run take.
-    """
-
-    name: str
-    title: str
-    cases: Callable[[bool, int | None], list[Case]]
-    write: Callable[[StudyRun], StudyReport] = field(default=lambda run: write_summary(run))
-    measurements: Callable[[Path], object] = _no_measurements
-    has_trials: bool = False
-    estimate: str = ""
-    description: str = ""
-
-
-#: name -> Study; filled by the modules of this package.
-STUDIES: dict[str, Study] = {}
-
-
-def register(study: Study) -> Study:
-    if study.name in STUDIES and STUDIES[study.name] is not study:
-        raise ValueError(f"a study named {study.name!r} is already registered")
-    STUDIES[study.name] = study
-    return study
-
-
 # -- what most studies write ---------------------------------------------------------------
 
 
@@ -195,6 +155,45 @@ def write_summary(run: StudyRun, figures: list | None = None) -> StudyReport:
         Section("Figures", figures=shown),
     ]  # fmt: skip
     return StudyReport(sections, summary_text(summary))
+
+
+def _no_measurements(path: Path) -> None:
+    raise ValueError("--experiments: this study has no measurements to compare with")
+
+
+@dataclass(frozen=True, eq=False)
+class Study:
+    """A registered study.
+
+    name : the name ``inflatables study NAME`` takes.
+    title : the report's title.
+    cases : ``cases(quick, trials)`` -> the cases (``trials``: N_r mesh realisations
+        where the study has them, else None).
+    write : ``write(run)`` -> :class:`StudyReport`; writes the study's tables and figures
+        into ``run.folder`` (default :func:`write_summary`).
+    measurements : ``measurements(path)`` reads the data of ``--experiments PATH``.
+    has_trials : whether the study takes ``--trials``.
+    description : what it runs, in a few words (for ``--help``).
+    """
+
+    name: str
+    title: str
+    cases: Callable[[bool, int | None], list[Case]]
+    write: Callable[[StudyRun], StudyReport] = write_summary
+    measurements: Callable[[Path], object] = _no_measurements
+    has_trials: bool = False
+    description: str = ""
+
+
+#: name -> Study; filled by the modules of this package.
+STUDIES: dict[str, Study] = {}
+
+
+def register(study: Study) -> Study:
+    if study.name in STUDIES and STUDIES[study.name] is not study:
+        raise ValueError(f"a study named {study.name!r} is already registered")
+    STUDIES[study.name] = study
+    return study
 
 
 for _module in sorted(pkgutil.iter_modules(__path__), key=lambda m: m.name):
