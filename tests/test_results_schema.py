@@ -23,6 +23,11 @@ RECORDED = {
         "springs": [0.2142384733149474, 0.18712610391745138],
         "continuum": [0.07322157314155801, 0.07848208844831595],
     },
+    3: {  # the condensed three-field Newton and the glue-free linear algebra: the same
+        # equilibria to the force tolerance (continuum k moved by 2.4e-11 and 1.4e-10)
+        "springs": [0.21423847331500168, 0.18712610391751983],
+        "continuum": [0.07322157314332825, 0.07848208845903092],
+    },
 }
 REFERENCE_CASES = {
     "springs": Case(TypeI.from_ratios(r_over_t=0.0), SpringModel(a=0.0), (0.0, 2.0),

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Literal, NamedTuple, Protocol, Self, runtime_c
 import numpy as np
 
 if TYPE_CHECKING:
-    from .energy import BlockHessian
+    from .energy import BlockHessian, Hessian
     from .geometry import RevolvedProfile
     from .mesh import Mesh
 
@@ -74,7 +74,37 @@ class EnergyTerm(Protocol):
 
     def value_and_gradient(self, x: np.ndarray) -> tuple[float, np.ndarray]: ...
 
-    def hessian(self, x: np.ndarray, definite: bool = False) -> BlockHessian: ...
+    def hessian(self, x: np.ndarray, definite: bool = False) -> Hessian: ...
+
+
+@runtime_checkable
+class MeanDilatation(Protocol):
+    """The element mean dilatations of a mean-dilatation solid: the P0 field theta_e(x)
+    = (1/V_e) int_e J dV its volumetric energy sum_e V_e K/2 (theta_e - 1)^2 depends on.
+
+    A Newton solver may carry them as condensed unknowns (the three-field u, theta, p
+    update, :mod:`inflatables.solvers.mixed`) instead of recomputing them from x after
+    each step; it needs only these:
+
+    - ``cells`` (M, n): the nodes of each element; ``volumes`` (M,): V_e (mm^3);
+    - ``bulk_modulus``: K (MPa) of the quadratic volumetric energy;
+    - ``dilatations(x)``: theta_e (M,) and d theta_e / d x_a (M, n, 3), 1/mm;
+    - ``dilatation_curvature(x, weights)``: the blocks (N/mm) of
+      sum_e weights_e V_e d2 theta_e / dx dx, weights in MPa.
+    """
+
+    @property
+    def cells(self) -> np.ndarray: ...
+
+    @property
+    def volumes(self) -> np.ndarray: ...
+
+    @property
+    def bulk_modulus(self) -> float: ...
+
+    def dilatations(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
+
+    def dilatation_curvature(self, x: np.ndarray, weights: np.ndarray) -> BlockHessian: ...
 
 
 @runtime_checkable
@@ -204,10 +234,15 @@ class BuiltModel(Protocol):
     volume_factor : cavity volume of the whole particle / of the model.
     align : inflated states are free to drift rigidly and are re-aligned with the mesh.
     force_scale : the unit of the force tolerance (N).
+    dilatation : the element mean dilatations of a mean-dilatation solid (carried by the
+        Newton solver as condensed unknowns), or None (a model without them).
     """
 
     @property
     def elastic(self) -> EnergyTerm: ...
+
+    @property
+    def dilatation(self) -> MeanDilatation | None: ...
 
     @property
     def contact(self) -> ContactTerm: ...

@@ -26,9 +26,10 @@ import multiprocessing
 import os
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import partial
 
+import numba
 import numpy as np
 
 from .analysis import fit_stiffness, rigid_align, top_fraction_mean
@@ -213,23 +214,29 @@ def _extrapolate(history: list[tuple[float, np.ndarray]], s: float) -> np.ndarra
 def inflate(exp: Experiment, linear: Cholesky, stats: SolverStats, tick) -> list[Inflated]:
     """The inflation sweep: equilibrium at each pressure, from the previous one.
 
-    A pressure is first applied in one increment (with a linear predictor); if that does
-    not converge the increment is halved. The inflated state of a free particle is
+    A pressure is first applied in one increment (from a linear predictor where the
+    equilibrium policy wants one, :attr:`Equilibrium.extrapolates`); if that does not
+    converge the increment is halved. The inflated state of a free particle is
     defined up to a rigid motion; it is moved back onto the undeformed mesh (least
     squares), so that its registry with the plates does not depend on the minimiser's
     drift.
     """
     inflated: list[Inflated] = []
     history = [(0.0, exp.mesh.nodes.copy())]
+    free = replace(exp.solve, max_step=np.inf)  # the step cap guards contact only
     for p in map(float, exp.protocol.pressures):
         x, reuse = history[-1][1], len(inflated) > 1
 
         def at(target: float, p: float = p, reuse: bool = reuse) -> MinimizeResult:
             nonlocal x
             energy = Total((exp.built.elastic, PressureLoad(exp.volume, target)))
-            start = _extrapolate(history, target) if target == p and x is history[-1][1] else x
-            res = exp.solve(energy, start, f"inflation to {mpa_to_kpa(target):.4g} kPa",
-                            linear=linear, reuse_base=reuse)  # fmt: skip
+            predicted = (
+                exp.solve.extrapolates and target == p and x is history[-1][1] and len(history) > 1
+            )
+            start = _extrapolate(history, target) if predicted else x
+            res = free(energy, start, f"inflation to {mpa_to_kpa(target):.4g} kPa",
+                            linear=linear, reuse_base=reuse,
+                            predicted_from=x if predicted else None)  # fmt: skip
             stats.add(res)
             x = res.x
             return res
@@ -327,7 +334,8 @@ def compress(exp: Experiment, pressure: float, x_inflated: np.ndarray) -> Sweep:
                 what = f"{what} (closure {target:.4g} mm)"
             plates = state.contact.moved(None if left0 is None else left0 + target / 2,
                                          right0 - target / 2)  # fmt: skip
-            start = _extrapolate(state.history, target) if plates.smooth else state.x
+            predicted = plates.smooth and len(state.history) > 1
+            start = _extrapolate(state.history, target) if predicted else state.x
             before = stats.iterations
 
             def solve(
@@ -335,7 +343,9 @@ def compress(exp: Experiment, pressure: float, x_inflated: np.ndarray) -> Sweep:
             ) -> MinimizeResult:
                 res = exp.solve(Total((exp.built.elastic, load, term)), x, what,
                                 tol=exp.solve.force_tol * tol_factor, linear=linear,
-                                secants=secants, reuse_base=reuse)  # fmt: skip
+                                secants=secants, reuse_base=reuse,
+                                predicted_from=state.x if predicted and x is start else None,
+                                )  # fmt: skip
                 stats.add(res)
                 return res
 
@@ -357,11 +367,13 @@ def compress(exp: Experiment, pressure: float, x_inflated: np.ndarray) -> Sweep:
 def _worker_init() -> None:
     """Worker initialiser: the run that forked this worker handles Ctrl-C and SIGTERM (it
     ends the pool), and the worker ends when that run dies, however it dies (Linux's
-    PR_SET_PDEATHSIG), so a killed run leaves no orphan computing on."""
+    PR_SET_PDEATHSIG), so a killed run leaves no orphan computing on. Parallel kernels
+    run on one thread in a worker (the processes already use the cores)."""
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    numba.set_num_threads(1)  # the sweeps share the cores: no threads within each
     try:
         import ctypes
 
@@ -462,7 +474,7 @@ def run_curve(
     solve = Equilibrium(
         solver.method, solver.force_tol * built.force_scale, max_time=solver.max_time,
         max_iterations=solver.max_iterations, max_step=solver.max_step * mesh.mean_edge_length(),
-        fixed=built.fixed,
+        fixed=built.fixed, dilatation=built.dilatation,
     )  # fmt: skip
     exp = Experiment(spec, mesh, built, protocol, cavity_volume(mesh), solve,
                      protocol.closures(spec.radius),

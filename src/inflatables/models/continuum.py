@@ -128,6 +128,11 @@ class BuiltContinuumModel:
         return self.fixed is None
 
     @property
+    def dilatation(self) -> Hyperelastic:
+        """The solid's element mean dilatations (a Newton solver's condensed unknowns)."""
+        return self.elastic
+
+    @property
     def force_scale(self) -> float:
         """mu h^2 (N): the unit of the force tolerance."""
         return self.elastic.material.shear_modulus * self.mesh_size**2

@@ -140,6 +140,7 @@ class BuiltSpringModel:
     affine_modulus: float  # MPa: n_s u_l / 6 of this mesh
 
     fixed = None  # no held DOFs: the particle is free between the plates
+    dilatation = None  # springs have no volumetric field
     force_factor = 1.0
     volume_factor = 1.0
     align = True

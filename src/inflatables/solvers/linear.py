@@ -16,6 +16,7 @@ factorisation takes about 75 ms with METIS, 125 ms with coordinate bisection and
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
@@ -95,40 +96,70 @@ def dof_permutation(node_order: np.ndarray, dofs_per_node: int = 3) -> np.ndarra
     return (dofs_per_node * node_order[:, None] + np.arange(dofs_per_node)).ravel()
 
 
-class _LowerPattern:
-    """Scalar lower-triangle (CSC order) layout of a set of 3x3 block positions.
+@numba.njit(cache=True)
+def _scatter(values, index, blocks):
+    """values[index[j]] += blocks[j] for every entry j with index[j] >= 0."""
+    for j in range(index.shape[0]):
+        k = index[j]
+        if k >= 0:
+            values[k] += blocks[j]
 
-    Built once per sparsity pattern; afterwards a block Hessian is turned into the
-    values of the lower triangle with one binary search and nine bincounts.
+
+class _Layout:
+    """Scalar lower-triangle (CSC order) layout of a symmetric set of 3x3 block positions.
+
+    Built once per sparsity pattern. ``lower[s, 3p + q]`` is where entry (p, q) of block
+    slot ``s`` goes in the value array, or -1 for an entry above the diagonal (which the
+    mirror block supplies).
     """
 
     def __init__(self, n_nodes: int, keys: np.ndarray):
         self.n_nodes = n_nodes
-        diag = np.arange(n_nodes, dtype=np.int64) * (n_nodes + 1)
-        self.keys = np.union1d(keys, diag)
-        r, c = self.keys // n_nodes, self.keys % n_nodes
-        lower_blocks = np.flatnonzero(r >= c)
+        n = np.int64(n_nodes)
+        r, c = keys // n, keys % n
+        diag = np.arange(n_nodes, dtype=np.int64) * (n + 1)
+        self.keys = np.union1d(np.union1d(keys, c * n + r), diag)  # symmetric pattern
+        r, c = self.keys // n, self.keys % n
         p, q = np.divmod(np.arange(9), 3)
-        rows = (3 * r[lower_blocks, None] + p).ravel()
-        cols = (3 * c[lower_blocks, None] + q).ravel()
-        source = (9 * lower_blocks[:, None] + np.arange(9)).ravel()
-        keep = rows >= cols
-        rows, cols, source = rows[keep], cols[keep], source[keep]
-        order = np.lexsort((rows, cols))  # column-major, as CHOLMOD stores it
-        self.rows, self.cols, self.source = rows[order], cols[order], source[order]
+        rows = 3 * r[:, None] + p  # (S, 9)
+        cols = 3 * c[:, None] + q
+        lower = rows >= cols
+        order = np.lexsort((rows[lower], cols[lower]))  # column-major, as CHOLMOD stores it
+        self.rows, self.cols = rows[lower][order], cols[lower][order]
+        self.lower = np.full(rows.shape, -1, dtype=np.int64)
+        where = np.empty(len(order), dtype=np.int64)
+        where[order] = np.arange(len(order))
+        self.lower[lower] = where
         self.diagonal = np.flatnonzero(self.rows == self.cols)
+        self._fixed: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
-    def covers(self, keys: np.ndarray) -> np.ndarray | None:
-        """Block slots of ``keys``, or None if some key is outside the pattern."""
+    def slots(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray | None:
+        """Block slots of the pairs (rows, cols), or None if one is outside the pattern."""
+        keys = rows.astype(np.int64) * self.n_nodes + cols
         pos = np.minimum(np.searchsorted(self.keys, keys), len(self.keys) - 1)
         return pos if np.array_equal(self.keys[pos], keys) else None
 
-    def values(self, pos: np.ndarray, blocks: np.ndarray) -> np.ndarray:
-        flat = blocks.reshape(-1, 9)
-        summed = np.empty((len(self.keys), 9))
-        for k in range(9):
-            summed[:, k] = np.bincount(pos, weights=flat[:, k], minlength=len(self.keys))
-        return summed.ravel()[self.source]
+    def index(self, part) -> np.ndarray | None:
+        """Where each entry of ``part``'s blocks goes (P * 9,), -1 for none."""
+        pos = self.slots(part.rows, part.cols)
+        if pos is None:
+            return None
+        index = self.lower[pos]
+        if part.half:  # an upper block (r < c) stands for its lower mirror (c, r)
+            upper = np.flatnonzero(part.rows < part.cols)
+            mirror = self.slots(part.cols[upper], part.rows[upper])
+            assert mirror is not None  # the pattern is symmetric
+            index[upper] = self.lower[mirror][:, [0, 3, 6, 1, 4, 7, 2, 5, 8]]
+        return index.ravel()
+
+    def held(self, fixed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Value positions in a held DOF's row or column, and the diagonal ones among them
+        (cached for the last mask)."""
+        if self._fixed is None or not np.array_equal(self._fixed[0], fixed):
+            zero = np.flatnonzero(fixed[self.rows] | fixed[self.cols])
+            diag = self.diagonal[fixed[self.rows[self.diagonal]]]
+            self._fixed = (fixed.copy(), zero, diag)
+        return self._fixed[1], self._fixed[2]
 
 
 class Cholesky:
@@ -156,7 +187,10 @@ class Cholesky:
         self.backend = backend
         self.certifies_definiteness = backend == "cholmod"
         self.permutation = permutation
-        self._layout: _LowerPattern | None = None
+        self._layout: _Layout | None = None
+        self._slots: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._base: np.ndarray | None = None  # lower-triangle values of ``_assembled``
+        self._assembled = None
         self._matrix = None
         self._symbolic = None
         self._factor = None
@@ -167,10 +201,15 @@ class Cholesky:
     def factor_shifted(self, h, relative_shift: float, fixed: np.ndarray | None = None) -> float:
         """Factorise ``H + mu I`` with ``mu = relative_shift * mean|diag H|``; returns mu.
 
-        ``h`` is a BlockHessian holding both (r, c) and (c, r) blocks of a symmetric
-        matrix; only the lower triangle is used. ``fixed`` (3N,) marks DOFs held in
-        place: their rows and columns are replaced by those of the identity (times the
+        ``h`` is a :class:`~inflatables.energy.BlockHessian` or a sum of them of a
+        symmetric matrix; only the lower triangle is used. ``fixed`` (3N,) marks DOFs held
+        in place: their rows and columns are replaced by those of the identity (times the
         diagonal scale), so a solve returns zero there for a zero right-hand side.
+
+        The values are written straight into the lower triangle through slots computed
+        once per pattern (and kept for parts with a fixed pattern); the assembled values
+        of the last ``h`` are kept, so a retry of the same ``h`` with another shift
+        touches only the diagonal.
         """
         if self.backend != "cholmod":
             a = h.tocsr()
@@ -180,25 +219,54 @@ class Cholesky:
                 a = keep @ a @ keep + sp.diags_array(fixed.astype(float) * a.diagonal().mean())
             self.factor(a + sp.diags_array(np.full(a.shape[0], mu)))
             return mu
-        n = h.n_nodes
-        keys = h.rows.astype(np.int64) * n + h.cols
-        pos = None if self._layout is None else self._layout.covers(keys)
-        if pos is None:
-            self._layout = _LowerPattern(n, np.unique(keys))
-            pos = self._layout.covers(keys)
-            self._matrix, self._symbolic = None, None
+        if h is not self._assembled or self._base is None:
+            self._base = self._assemble(h)
+            self._assembled = h
         lay = self._layout
-        assert lay is not None and pos is not None
-        vals = lay.values(pos, h.blocks)
-        diag = vals[lay.diagonal]
-        scale = float(np.mean(np.abs(diag))) or 1.0
+        assert lay is not None
+        vals = self._base.copy()
+        scale = float(np.mean(np.abs(vals[lay.diagonal]))) or 1.0
         mu = relative_shift * scale
         vals[lay.diagonal] += mu
         if fixed is not None:
-            vals[fixed[lay.rows] | fixed[lay.cols]] = 0.0
-            vals[lay.diagonal[fixed[lay.rows[lay.diagonal]]]] = scale
+            zero, diag = lay.held(fixed)
+            vals[zero] = 0.0
+            vals[diag] = scale
         self._numeric(vals)
         return mu
+
+    def _assemble(self, h) -> np.ndarray:
+        """The lower-triangle values of ``h`` in the layout (rebuilt if ``h`` leaves it)."""
+        parts = h.parts
+        indices = [self._index(p) for p in parts]
+        if any(i is None for i in indices):
+            keys = np.concatenate([p.rows.astype(np.int64) * p.n_nodes + p.cols for p in parts])
+            self._layout = _Layout(parts[0].n_nodes, np.unique(keys))
+            self._slots.clear()
+            self._matrix, self._symbolic = None, None
+            indices = [self._index(p) for p in parts]
+        lay = self._layout
+        assert lay is not None
+        vals = np.zeros(len(lay.rows))
+        for part, index in zip(parts, indices, strict=True):
+            assert index is not None
+            _scatter(vals, index, np.ascontiguousarray(part.blocks, dtype=float).reshape(-1))
+        return vals
+
+    def _index(self, part) -> np.ndarray | None:
+        """The value positions of ``part``'s entries (kept for a fixed-pattern part)."""
+        if self._layout is None:
+            return None
+        if part.fixed_pattern:
+            kept = self._slots.get(id(part.rows))
+            if kept is not None and kept[0] is part.rows and kept[1] is part.cols:
+                return kept[2]
+        index = self._layout.index(part)
+        if index is not None and part.fixed_pattern:
+            if len(self._slots) >= 16:  # a term that makes new arrays each call: no leak
+                self._slots.clear()
+            self._slots[id(part.rows)] = (part.rows, part.cols, index)
+        return index
 
     def _numeric(self, vals: np.ndarray) -> None:
         self.n_factorizations += 1
@@ -258,7 +326,8 @@ class Cholesky:
             symbolic = cvxopt.cholmod.symbolic(matrix, p=perm)
         else:
             symbolic = cvxopt.cholmod.symbolic(matrix)
-        self._layout = self._matrix = None  # the block pattern no longer matches
+        self._layout = self._matrix = self._base = None  # the block pattern no longer matches
+        self._slots.clear()
         self.n_factorizations += 1
         self._factor = None
         try:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..contracts import EnergyTerm
+from .mixed import CondensedDilatation
 from .result import max_node_force
 
 NOISE = 1e-10
@@ -35,6 +36,39 @@ def backtrack(
             e_new <= e + armijo * alpha * slope or (abs(e_new - e) <= noise and f_new < fmax)
         ):
             return x_new, e_new, g_new, f_new, evaluations
+        alpha *= 0.5
+    return None
+
+
+def backtrack_merit(
+    energy: EnergyTerm, cond: CondensedDilatation, x, e, fmax, d, fixed=None, alpha=1.0,
+    min_alpha=1e-8,
+):  # fmt: skip
+    """Backtracking along a condensed three-field step ``d`` on the l1 merit function of
+    :mod:`inflatables.solvers.mixed` (``cond`` holds theta_bar and theta(x) at ``x``).
+
+    A step is accepted when it lowers the merit, or changes it within round-off and lowers
+    the largest nodal force. Returns ``(x, e, g, fmax, evaluations, theta, rates,
+    theta_bar)`` or None.
+    """
+    step = cond.linearised(d)
+    nu = cond.weights(step)
+    phi0 = cond.merit(e, cond.theta, cond.carried, nu)
+    evaluations = 0
+    while alpha >= min_alpha:
+        x_new = x + alpha * d
+        e_new, g_new = energy.value_and_gradient(x_new)
+        evaluations += 1
+        if fixed is not None:
+            g_new = np.where(fixed, 0.0, g_new)
+        f_new = max_node_force(g_new)
+        if np.isfinite(e_new):
+            theta, rates = cond.field.dilatations(x_new)
+            carried = cond.theta + alpha * step
+            phi = cond.merit(e_new, theta, carried, nu)
+            noise = NOISE * max(abs(phi0), abs(phi), 1e-300)
+            if phi < phi0 or (abs(phi - phi0) <= noise and f_new < fmax):
+                return x_new, e_new, g_new, f_new, evaluations, theta, rates, carried
         alpha *= 0.5
     return None
 

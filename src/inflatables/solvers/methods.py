@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..contracts import EnergyTerm
+from ..contracts import EnergyTerm, MeanDilatation
 from .fire import fire_minimize
 from .linear import Cholesky
 from .newton import newton_minimize
@@ -26,10 +26,14 @@ def minimize(
     max_step: float = np.inf,
     secants: SecantMemory | None = None,
     reuse_base: bool = False,
+    dilatation: MeanDilatation | None = None,
+    carried: np.ndarray | None = None,
 ) -> MinimizeResult:
     """Dispatch to :func:`quasi_newton_minimize`, :func:`newton_minimize` or
-    :func:`fire_minimize` (``secants`` and ``reuse_base``: quasi-Newton only, ignored
-    by the others)."""
+    :func:`fire_minimize`. ``reuse_base``: start from the factorisation ``linear`` holds
+    (quasi-Newton: as its base; Newton: for a first back-solve step); ``secants``:
+    quasi-Newton only; ``dilatation`` and the dilatations ``carried`` from a predictor:
+    Newton only (condensed three-field update)."""
     if method == "quasi-newton":
         return quasi_newton_minimize(
             energy, x0, force_tol, max_iter=max_iterations or 5000, max_time=max_time,
@@ -39,7 +43,8 @@ def minimize(
     if method == "newton":
         return newton_minimize(
             energy, x0, force_tol, max_iter=max_iterations or 200, max_time=max_time,
-            fixed=fixed, linear=linear, max_step=max_step,
+            fixed=fixed, linear=linear, max_step=max_step, dilatation=dilatation,
+            reuse_factor=reuse_base, carried=carried,
         )  # fmt: skip
     if method == "fire":
         return fire_minimize(

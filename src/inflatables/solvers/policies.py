@@ -23,9 +23,10 @@ from typing import Protocol, Self, TypeVar
 
 import numpy as np
 
-from ..contracts import EnergyTerm
+from ..contracts import EnergyTerm, MeanDilatation
 from .linear import Cholesky
 from .methods import minimize
+from .mixed import linearised_dilatation
 from .quasi_newton import SecantMemory
 from .result import ConvergenceError, MinimizeResult
 
@@ -44,6 +45,7 @@ class Equilibrium:
     max_step : cap on any node's displacement per Newton-type iteration (mm).
     fixed : (N, 3) mask of DOFs held at their initial value, or None.
     fallback : finish a (quasi-)Newton stall ("no descent step") with FIRE.
+    dilatation : element dilatations Newton carries as condensed unknowns, or None.
     """
 
     method: str
@@ -53,18 +55,34 @@ class Equilibrium:
     max_step: float = np.inf
     fixed: np.ndarray | None = None
     fallback: bool = True
+    dilatation: MeanDilatation | None = None
+
+    @property
+    def extrapolates(self) -> bool:
+        """Whether a new load level should start from a linear predictor of the last two
+        equilibria. Not for a Newton run carrying the dilatations: its first step from the
+        last equilibrium is the linearised response itself (inflation from 0.5 to 1 psi,
+        1 mm type I: 6 iterations from the last state, 13 from the predictor)."""
+        return self.dilatation is None or self.method != "newton"
 
     def run(
         self, energy: EnergyTerm, x0: np.ndarray, tol: float | None = None,
         linear: Cholesky | None = None, secants: SecantMemory | None = None,
-        reuse_base: bool = False,
+        reuse_base: bool = False, predicted_from: np.ndarray | None = None,
     ) -> MinimizeResult:  # fmt: skip
-        """The minimiser's result, converged or not (the FIRE fallback applied)."""
+        """The minimiser's result, converged or not (the FIRE fallback applied).
+
+        ``predicted_from``: the equilibrium ``x0`` was extrapolated from (the carried
+        dilatations are then linearised from it, :mod:`inflatables.solvers.mixed`)."""
         tol = self.force_tol if tol is None else tol
+        carried = None
+        if self.dilatation is not None and predicted_from is not None:
+            carried = linearised_dilatation(self.dilatation, predicted_from, x0)
         result = minimize(
             energy, x0, self.method, tol, max_time=self.max_time, linear=linear,
             max_iterations=self.max_iterations, max_step=self.max_step, secants=secants,
-            reuse_base=reuse_base, fixed=self.fixed,
+            reuse_base=reuse_base, fixed=self.fixed, dilatation=self.dilatation,
+            carried=carried,
         )  # fmt: skip
         if (
             self.fallback
@@ -174,12 +192,22 @@ class Staggering:
             return solve(term, x0, reuse, 1.0), term
         x, previous, stalled = x0, np.inf, False
         change = np.inf
+        factor = self.loose
         for lag in range(self.passes):
-            result = solve(term, x, reuse or lag > 0, self.loose)
+            result = solve(term, x, reuse or lag > 0, factor)
             x = result.x
             change = term.lag_change(x)
             if change <= self.tolerance:
-                return solve(term, x, True, 1.0), term
+                if factor == 1.0:
+                    return result, term
+                # Settled on a loose state: finish to the full tolerance, and check the
+                # state again there (so that ``loose`` changes the cost, not the answer).
+                factor = 1.0
+                result = solve(term, x, True, factor)
+                x = result.x
+                change = term.lag_change(x)
+                if change <= self.tolerance:
+                    return result, term
             stalled = stalled or (lag >= self.plain and change > 0.5 * previous)
             term = term.relagged(x, self.relaxation if stalled else 1.0)
             previous = change

@@ -22,12 +22,18 @@ The computation runs in stages, so that no kernel knows which law it serves:
    by the chain rule of the law's form;
 4. element assembly with the volumetric part, shared by every law.
 
+For the Hessian, stages 3 and 4 are fused per element (the tangent of each point is
+contracted with the shape gradients at once, never stored) and only the upper triangle
+of each element's node pairs is formed (a ``half`` BlockHessian: its mirror is implied);
+that kernel runs the elements in parallel threads (numba ``prange``).
+
 Energies in N*mm, positions in mm. Kernels are numba-compiled loops over elements.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import cached_property
 
 import numba
 import numpy as np
@@ -36,6 +42,12 @@ from ..elements import reference_gradients
 from ..energy import BlockHessian
 from ..materials import Material
 from ..mesh import Mesh
+
+# The compression sweeps fork worker processes after the Hessian kernel has run its
+# threads; GNU OpenMP (numba's usual layer on Linux) aborts a forked child, so ask for a
+# fork-safe layer (TBB, or numba's own workqueue) unless the user chose one.
+if numba.config.THREADING_LAYER == "default":  # type: ignore[attr-defined]
+    numba.config.THREADING_LAYER = "forksafe"  # type: ignore[attr-defined]
 
 #: Relative gap of two eigenvalues of Cbar below which the divided difference of the
 #: stretch laws' spectral derivative is replaced by the mean second derivative (the
@@ -171,23 +183,20 @@ def _invariant_point(f, w1, w2, w11, w12, w22, tangent):
 
 
 @numba.njit(cache=True)
-def _invariant_fields(x, cells, dn, w1, w2, w11, w12, w22, tangent):
-    """P (M, Q, 3, 3), dP/dF (M, Q, 3, 3, 3, 3) if ``tangent``, J (M, Q), G (M, Q, 3, 3)."""
+def _invariant_fields(x, cells, dn, w1, w2, w11, w12, w22):
+    """P (M, Q, 3, 3), J (M, Q), G (M, Q, 3, 3) of a law of the invariants."""
     n_cells, n_q = dn.shape[0], dn.shape[1]
     pp = np.empty((n_cells, n_q, 3, 3))
-    tt = np.empty((n_cells, n_q, 3, 3, 3, 3) if tangent else (0, 0, 3, 3, 3, 3))
     jj, gg = np.empty((n_cells, n_q)), np.empty((n_cells, n_q, 3, 3))
     f = np.empty((3, 3))
     for e in range(n_cells):
         for q in range(n_q):
             _gradient_at(x, cells, dn, e, q, f)
-            p, tan, j, g = _invariant_point(
-                f, w1[e, q], w2[e, q], w11[e, q], w12[e, q], w22[e, q], tangent
+            p, _, j, g = _invariant_point(
+                f, w1[e, q], w2[e, q], w11[e, q], w12[e, q], w22[e, q], False
             )
             pp[e, q], jj[e, q], gg[e, q] = p, j, g
-            if tangent:
-                tt[e, q] = tan
-    return pp, tt, jj, gg
+    return pp, jj, gg
 
 
 @numba.njit(cache=True)
@@ -254,23 +263,18 @@ def _spectral_point(f, lam, vec, dw, d2w, gap, tangent):
 
 
 @numba.njit(cache=True)
-def _spectral_fields(x, cells, dn, lam, vec, dw, d2w, gap, tangent):
+def _spectral_fields(x, cells, dn, lam, vec, dw, d2w, gap):
     """As :func:`_invariant_fields`, for a law of the principal stretches."""
     n_cells, n_q = dn.shape[0], dn.shape[1]
     pp = np.empty((n_cells, n_q, 3, 3))
-    tt = np.empty((n_cells, n_q, 3, 3, 3, 3) if tangent else (0, 0, 3, 3, 3, 3))
     jj, gg = np.empty((n_cells, n_q)), np.empty((n_cells, n_q, 3, 3))
     f = np.empty((3, 3))
     for e in range(n_cells):
         for q in range(n_q):
             _gradient_at(x, cells, dn, e, q, f)
-            p, tan, j, g = _spectral_point(
-                f, lam[e, q], vec[e, q], dw[e, q], d2w[e, q], gap, tangent
-            )
+            p, _, j, g = _spectral_point(f, lam[e, q], vec[e, q], dw[e, q], d2w[e, q], gap, False)
             pp[e, q], jj[e, q], gg[e, q] = p, j, g
-            if tangent:
-                tt[e, q] = tan
-    return pp, tt, jj, gg
+    return pp, jj, gg
 
 
 # -- stage 4: element assembly with the mean dilatation ---------------------------------
@@ -278,9 +282,11 @@ def _spectral_fields(x, cells, dn, lam, vec, dw, d2w, gap, tangent):
 
 @numba.njit(cache=True)
 def _energy_gradient(cells, dn, wq, vol, kappa, w, pp, jq, gq, n_nodes):
-    """Energy and gradient (N, 3) from the isochoric W (M, Q), P, J and G at the points."""
+    """Energy and gradient (N, 3) from the isochoric W (M, Q), P, J and G at the points;
+    also the element dilatations theta (M,) and their rates d theta / d x_a (M, n, 3)."""
     n_cells, n_q, n_nodes_e = dn.shape[0], dn.shape[1], dn.shape[2]
     grad = np.zeros((n_nodes, 3))
+    thetas, rates = np.empty(n_cells), np.empty((n_cells, n_nodes_e, 3))
     energy = 0.0
     ge = np.empty((n_nodes_e, 3))
     dtheta = np.empty((n_nodes_e, 3))
@@ -301,61 +307,174 @@ def _energy_gradient(cells, dn, wq, vol, kappa, w, pp, jq, gq, n_nodes):
                         sg += g[i, jj] * dn[e, q, a, jj]
                     ge[a, i] += wq[e, q] * sp
                     dtheta[a, i] += wq[e, q] * j * sg / vol[e]
+        thetas[e] = theta
+        rates[e] = dtheta
         energy += vol[e] * 0.5 * kappa * (theta - 1.0) ** 2
         du = vol[e] * kappa * (theta - 1.0)
         for a in range(n_nodes_e):
             node = cells[e, a]
             for i in range(3):
                 grad[node, i] += ge[a, i] + du * dtheta[a, i]
-    return energy, grad
+    return energy, grad, thetas, rates
 
 
 @numba.njit(cache=True)
-def _hessian_blocks(dn, wq, vol, kappa, tt, jq, gq):
-    """Element blocks (M, n, n, 3, 3): isochoric tangent + V_e U'' dtheta dtheta^T
-    + V_e U' d2theta, with d2J/dF dF = J (G x G - G o G) giving J (g_a g_b^T - g_b g_a^T)."""
+def _dilatations(x, cells, dn, wq, vol):
+    """theta_e = (1/V_e) sum_q w_q J_q (M,) and d theta_e / d x_a = (1/V_e) sum_q w_q J_q
+    G_q dN_a (M, n, 3)."""
     n_cells, n_q, n_nodes = dn.shape[0], dn.shape[1], dn.shape[2]
-    out = np.zeros((n_cells, n_nodes, n_nodes, 3, 3))
-    dtheta = np.empty((n_nodes, 3))
-    gn = np.empty((n_q, n_nodes, 3))  # g_a = G dN_a at each point
-    jv = np.empty(n_q)
+    theta, rates = np.zeros(n_cells), np.zeros((n_cells, n_nodes, 3))
+    f = np.empty((3, 3))
     for e in range(n_cells):
-        dtheta[:] = 0.0
-        theta = 0.0
         for q in range(n_q):
-            tan, j, g = tt[e, q], jq[e, q], gq[e, q]
-            jv[q] = j
-            theta += wq[e, q] * j / vol[e]
+            _gradient_at(x, cells, dn, e, q, f)
+            j, g, _, _, _, _ = _kinematics(f)
+            c = wq[e, q] * j / vol[e]
+            theta[e] += c
             for a in range(n_nodes):
                 for i in range(3):
                     s = 0.0
                     for jj in range(3):
                         s += g[i, jj] * dn[e, q, a, jj]
-                    gn[q, a, i] = s
-                    dtheta[a, i] += wq[e, q] * j * s / vol[e]
+                    rates[e, a, i] += c * s
+    return theta, rates
+
+
+@numba.njit(cache=True)
+def _dilatation_curvature(x, cells, dn, wq, weights, pa, pb):
+    """Upper-triangle pair blocks (M, P, 3, 3) of weights_e d2(V_e theta_e)/dx dx =
+    weights_e sum_q w_q J_q (g_a g_b^T - g_b g_a^T)_{ik}, g_a = G_q dN_a."""
+    n_cells, n_q, n_nodes = dn.shape[0], dn.shape[1], dn.shape[2]
+    out = np.zeros((n_cells, pa.shape[0], 3, 3))
+    f = np.empty((3, 3))
+    gn = np.empty((n_nodes, 3))
+    for e in range(n_cells):
+        if weights[e] == 0.0:
+            continue
+        for q in range(n_q):
+            _gradient_at(x, cells, dn, e, q, f)
+            j, g, _, _, _, _ = _kinematics(f)
+            c = weights[e] * wq[e, q] * j
             for a in range(n_nodes):
-                for b in range(n_nodes):
-                    for i in range(3):
-                        for k in range(3):
-                            s = 0.0
-                            for jj in range(3):
-                                for ll in range(3):
-                                    s += dn[e, q, a, jj] * tan[i, jj, k, ll] * dn[e, q, b, ll]
-                            out[e, a, b, i, k] += wq[e, q] * s
-        du = kappa * (theta - 1.0)  # U'(theta); V_e of V_e U and 1/V_e of theta cancel
-        for a in range(n_nodes):
-            for b in range(n_nodes):
+                for i in range(3):
+                    s = 0.0
+                    for jj in range(3):
+                        s += g[i, jj] * dn[e, q, a, jj]
+                    gn[a, i] = s
+            for p in range(pa.shape[0]):
+                a, b = pa[p], pb[p]
                 for i in range(3):
                     for k in range(3):
-                        s = vol[e] * kappa * dtheta[a, i] * dtheta[b, k]
-                        for q in range(n_q):
-                            s += (
-                                du
-                                * wq[e, q]
-                                * jv[q]
-                                * (gn[q, a, i] * gn[q, b, k] - gn[q, b, i] * gn[q, a, k])
-                            )
-                        out[e, a, b, i, k] += s
+                        out[e, p, i, k] += c * (gn[a, i] * gn[b, k] - gn[b, i] * gn[a, k])
+    return out
+
+
+# -- stages 3 + 4 for the Hessian, fused per element ----------------------------------------
+
+
+@numba.njit(cache=True)
+def _pair_blocks(dn, wq, vol, kappa, e, tan, jv, gq, pa, pb, out):
+    """The upper-triangle node-pair blocks (P, 3, 3) of element ``e`` into ``out``, from
+    the isochoric tangents ``tan`` (Q, 3, 3, 3, 3), J (Q,) and G (Q, 3, 3) at its points:
+
+        sum_q w_q dN_a . A_q . dN_b  +  V_e K dtheta_a dtheta_b^T
+        + U'(theta_e) sum_q w_q J_q (g_a g_b^T - g_b g_a^T),
+
+    contracted in stages (dN_a . A first: n 81 products, then P 27) instead of the P 81
+    of the naive four-index sum. Law-agnostic: every law form ends here."""
+    n_q, n_nodes = dn.shape[1], dn.shape[2]
+    n_pairs = pa.shape[0]
+    half = np.empty((n_nodes, 3, 3, 3))  # dN_a,j A_ijkl
+    gn = np.empty((n_q, n_nodes, 3))
+    dtheta = np.zeros((n_nodes, 3))
+    out[:] = 0.0
+    theta = 0.0
+    for q in range(n_q):
+        w = wq[e, q]
+        j, g = jv[q], gq[q]
+        theta += w * j / vol[e]
+        for a in range(n_nodes):
+            for i in range(3):
+                s = 0.0
+                for jj in range(3):
+                    s += g[i, jj] * dn[e, q, a, jj]
+                gn[q, a, i] = s
+                dtheta[a, i] += w * j * s / vol[e]
+        t = tan[q]
+        for a in range(n_nodes):
+            for i in range(3):
+                for k in range(3):
+                    for ll in range(3):
+                        s = 0.0
+                        for jj in range(3):
+                            s += dn[e, q, a, jj] * t[i, jj, k, ll]
+                        half[a, i, k, ll] = w * s
+        for p in range(n_pairs):
+            a, b = pa[p], pb[p]
+            for i in range(3):
+                for k in range(3):
+                    s = 0.0
+                    for ll in range(3):
+                        s += half[a, i, k, ll] * dn[e, q, b, ll]
+                    out[p, i, k] += s
+    du = kappa * (theta - 1.0)  # U'(theta); V_e of V_e U and 1/V_e of theta cancel
+    vk = vol[e] * kappa
+    for p in range(n_pairs):
+        a, b = pa[p], pb[p]
+        for i in range(3):
+            for k in range(3):
+                s = vk * dtheta[a, i] * dtheta[b, k]
+                for q in range(n_q):
+                    s += (
+                        du
+                        * wq[e, q]
+                        * jv[q]
+                        * (gn[q, a, i] * gn[q, b, k] - gn[q, b, i] * gn[q, a, k])
+                    )
+                out[p, i, k] += s
+
+
+@numba.njit(cache=True, parallel=True)
+def _invariant_hessian(x, cells, dn, wq, vol, kappa, w1, w2, w11, w12, w22, pa, pb, chunks):
+    """Upper-triangle pair blocks (M, P, 3, 3) of a law of the invariants."""
+    n_cells, n_q = dn.shape[0], dn.shape[1]
+    out = np.empty((n_cells, pa.shape[0], 3, 3))
+    n_chunks = min(n_cells, chunks)
+    for c in numba.prange(n_chunks):  # scratch once per chunk of elements
+        f = np.empty((3, 3))
+        tan = np.empty((n_q, 3, 3, 3, 3))
+        jv = np.empty(n_q)
+        gq = np.empty((n_q, 3, 3))
+        for e in range(c * n_cells // n_chunks, (c + 1) * n_cells // n_chunks):
+            for q in range(n_q):
+                _gradient_at(x, cells, dn, e, q, f)
+                _, t, j, g = _invariant_point(
+                    f, w1[e, q], w2[e, q], w11[e, q], w12[e, q], w22[e, q], True
+                )
+                tan[q], jv[q], gq[q] = t, j, g
+            _pair_blocks(dn, wq, vol, kappa, e, tan, jv, gq, pa, pb, out[e])
+    return out
+
+
+@numba.njit(cache=True, parallel=True)
+def _spectral_hessian(x, cells, dn, wq, vol, kappa, lam, vec, dw, d2w, gap, pa, pb, chunks):
+    """Upper-triangle pair blocks (M, P, 3, 3) of a law of the principal stretches."""
+    n_cells, n_q = dn.shape[0], dn.shape[1]
+    out = np.empty((n_cells, pa.shape[0], 3, 3))
+    n_chunks = min(n_cells, chunks)
+    for c in numba.prange(n_chunks):  # scratch once per chunk of elements
+        f = np.empty((3, 3))
+        tan = np.empty((n_q, 3, 3, 3, 3))
+        jv = np.empty(n_q)
+        gq = np.empty((n_q, 3, 3))
+        for e in range(c * n_cells // n_chunks, (c + 1) * n_cells // n_chunks):
+            for q in range(n_q):
+                _gradient_at(x, cells, dn, e, q, f)
+                _, t, j, g = _spectral_point(
+                    f, lam[e, q], vec[e, q], dw[e, q], d2w[e, q], gap, True
+                )
+                tan[q], jv[q], gq[q] = t, j, g
+            _pair_blocks(dn, wq, vol, kappa, e, tan, jv, gq, pa, pb, out[e])
     return out
 
 
@@ -374,46 +493,88 @@ class Hyperelastic:
     wq: np.ndarray  # (M, Q) quadrature weights x det J0, mm^3
     volumes: np.ndarray  # (M,) reference volumes, mm^3
     material: Material
+    #: the dilatations of the last gradient evaluation (a cache keyed by its x)
+    _last: dict = field(default_factory=dict, init=False, repr=False)
 
-    def _fields(self, x: np.ndarray, tangent: bool):
-        """Stages 1-3: W (M, Q), P, dP/dF (if ``tangent``), J, G at every point."""
+    def _fields(self, x: np.ndarray):
+        """Stages 1-3 without the tangent: W (M, Q), P, J, G at every point."""
         x = np.ascontiguousarray(x, dtype=float)
         law, c = self.material.definition, tuple(self.material.constants)
         if law.kind == "invariants":
             i1, i2 = _invariants(x, self.cells, self.dn)
             d = law.function(i1, i2, *c)
             w1, w2, w11, w12, w22 = (_points(v, i1.shape) for v in d[1:])
-            pp, tt, jq, gq = _invariant_fields(
-                x, self.cells, self.dn, w1, w2, w11, w12, w22, tangent
-            )
-            return _points(d.W, i1.shape), pp, tt, jq, gq
+            pp, jq, gq = _invariant_fields(x, self.cells, self.dn, w1, w2, w11, w12, w22)
+            return _points(d.W, i1.shape), pp, jq, gq
         lam, vec = _principal(x, self.cells, self.dn)
         d = law.function(lam, *c)
         dw, d2w = _points(d.dw, lam.shape), _points(d.d2w, lam.shape)
-        pp, tt, jq, gq = _spectral_fields(
-            x, self.cells, self.dn, lam, vec, dw, d2w, EIGEN_GAP, tangent
-        )
-        return _points(d.w, lam.shape).sum(axis=-1), pp, tt, jq, gq
+        pp, jq, gq = _spectral_fields(x, self.cells, self.dn, lam, vec, dw, d2w, EIGEN_GAP)
+        return _points(d.w, lam.shape).sum(axis=-1), pp, jq, gq
+
+    @property
+    def bulk_modulus(self) -> float:
+        """K (MPa) of the volumetric energy V_e K/2 (theta_e - 1)^2."""
+        return self.material.bulk_modulus
+
+    def dilatations(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Element mean dilatations theta_e (M,) and d theta_e / d x_a (M, n, 3), 1/mm
+        (those of the last gradient evaluation if it was at this x)."""
+        last = self._last.get("dilatations")
+        if last is not None and last[0] is x and np.array_equal(last[1], x):
+            return last[2], last[3]
+        x = np.ascontiguousarray(x, dtype=float)
+        return _dilatations(x, self.cells, self.dn, self.wq, self.volumes)
+
+    def dilatation_curvature(self, x: np.ndarray, weights: np.ndarray) -> BlockHessian:
+        """Blocks of sum_e weights_e V_e d2 theta_e / dx dx (weights in MPa, blocks N/mm)."""
+        x = np.ascontiguousarray(x, dtype=float)
+        weights = np.ascontiguousarray(weights, dtype=float)
+        pa, pb, rows, cols = self._pairs
+        blocks = _dilatation_curvature(x, self.cells, self.dn, self.wq, weights, pa, pb)
+        return BlockHessian(self.n_nodes, rows, cols, blocks.reshape(-1, 3, 3), half=True,
+                            fixed_pattern=True)  # fmt: skip
 
     def value(self, x: np.ndarray) -> float:
         return self.value_and_gradient(x)[0]
 
     def value_and_gradient(self, x: np.ndarray) -> tuple[float, np.ndarray]:
-        w, pp, _, jq, gq = self._fields(x, False)
-        return _energy_gradient(
+        w, pp, jq, gq = self._fields(x)
+        energy, grad, theta, rates = _energy_gradient(
             self.cells, self.dn, self.wq, self.volumes, self.material.bulk_modulus, w, pp, jq,
             gq, self.n_nodes,
         )  # fmt: skip
+        self._last["dilatations"] = (x, x.copy(), theta, rates)
+        return energy, grad
+
+    @cached_property
+    def _pairs(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Element node pairs a <= b (P,) and their global (rows, cols) (M * P,), fixed."""
+        pa, pb = (np.ascontiguousarray(v) for v in np.triu_indices(self.cells.shape[1]))
+        rows = np.ascontiguousarray(self.cells[:, pa].ravel())
+        cols = np.ascontiguousarray(self.cells[:, pb].ravel())
+        return pa, pb, rows, cols
 
     def hessian(self, x: np.ndarray, definite: bool = False) -> BlockHessian:
-        """Exact Hessian (``definite`` is ignored: no cheap projection is implemented)."""
-        _, _, tt, jq, gq = self._fields(x, True)
-        blocks = _hessian_blocks(self.dn, self.wq, self.volumes, self.material.bulk_modulus,
-                                 tt, jq, gq)  # fmt: skip
-        m, n = self.cells.shape
-        rows = np.repeat(self.cells, n, axis=1).ravel()
-        cols = np.tile(self.cells, (1, n)).ravel()
-        return BlockHessian(self.n_nodes, rows, cols, blocks.reshape(m * n * n, 3, 3))
+        """Exact Hessian, as the upper triangle of each element's node pairs (``half``;
+        ``definite`` is ignored: no cheap projection is implemented)."""
+        x = np.ascontiguousarray(x, dtype=float)
+        pa, pb, rows, cols = self._pairs
+        law, c = self.material.definition, tuple(self.material.constants)
+        args = (x, self.cells, self.dn, self.wq, self.volumes, self.material.bulk_modulus)
+        chunks = 4 * numba.get_num_threads()  # scratch arrays are made once per chunk
+        if law.kind == "invariants":
+            i1, i2 = _invariants(x, self.cells, self.dn)
+            d = law.function(i1, i2, *c)
+            w1, w2, w11, w12, w22 = (_points(v, i1.shape) for v in d[1:])
+            blocks = _invariant_hessian(*args, w1, w2, w11, w12, w22, pa, pb, chunks)
+        else:
+            lam, vec = _principal(x, self.cells, self.dn)
+            d = law.function(lam, *c)
+            dw, d2w = _points(d.dw, lam.shape), _points(d.d2w, lam.shape)
+            blocks = _spectral_hessian(*args, lam, vec, dw, d2w, EIGEN_GAP, pa, pb, chunks)
+        return BlockHessian(self.n_nodes, rows, cols, blocks.reshape(-1, 3, 3), half=True,
+                            fixed_pattern=True)  # fmt: skip
 
 
 def hyperelastic(mesh: Mesh, material: Material, degree: int | None = None) -> Hyperelastic:

@@ -15,11 +15,12 @@ is the derivative of V at the current positions.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
 from ..elements import triangle_rule, triangle_shape
-from ..energy import BlockHessian, mirrored_hessian, scatter_nodes
+from ..energy import BlockHessian, scatter_nodes
 from ..mesh import Mesh
 
 
@@ -56,12 +57,20 @@ class CavityVolume:
 
         V has no positive semi-definite part to keep, so ``definite`` is ignored.
         """
+        pos = x[self.faces]  # (F, 3, 3)
+        rows, cols = self._pattern
+        opposite = np.concatenate([pos[:, 2], pos[:, 0], pos[:, 1]])
+        k = -_skew(opposite) / 6.0
+        return BlockHessian(self.n_nodes, rows, cols, np.concatenate([k, np.swapaxes(k, 1, 2)]),
+                            fixed_pattern=True)  # fmt: skip
+
+    @cached_property
+    def _pattern(self) -> tuple[np.ndarray, np.ndarray]:
+        """Rows and cols of the blocks (a, b) of each cyclic pair of a face, then (b, a)."""
         f = self.faces
-        pos = x[f]  # (F, 3, 3)
         r = np.concatenate([f[:, 0], f[:, 1], f[:, 2]])
         c = np.concatenate([f[:, 1], f[:, 2], f[:, 0]])
-        opposite = np.concatenate([pos[:, 2], pos[:, 0], pos[:, 1]])
-        return mirrored_hessian(self.n_nodes, r, c, -_skew(opposite) / 6.0)
+        return np.concatenate([r, c]), np.concatenate([c, r])
 
     def area_vectors(self, x: np.ndarray) -> np.ndarray:
         """Oriented area vectors A_f (F, 3), mm^2, pointing out of the cavity."""
@@ -129,10 +138,14 @@ class QuadraticCavityVolume:
             + np.einsum("qab,fqij->fabij", pair(m0, m2), _skew(u1))
             + np.einsum("qab,fqij->fabij", pair(m1, m2), -_skew(u0))
         )
+        rows, cols = self._pattern
+        return BlockHessian(self.n_nodes, rows, cols, blocks.reshape(-1, 3, 3),
+                            fixed_pattern=True)  # fmt: skip
+
+    @cached_property
+    def _pattern(self) -> tuple[np.ndarray, np.ndarray]:
         f = self.faces
-        rows = np.repeat(f, 6, axis=1).ravel()
-        cols = np.tile(f, (1, 6)).ravel()
-        return BlockHessian(self.n_nodes, rows, cols, blocks.reshape(-1, 3, 3))
+        return np.repeat(f, 6, axis=1).ravel(), np.tile(f, (1, 6)).ravel()
 
 
 @dataclass(frozen=True, eq=False)

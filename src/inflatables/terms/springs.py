@@ -24,11 +24,12 @@ edge by its multiplicity, as if the duplicates were listed.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numba
 import numpy as np
 
-from ..energy import BlockHessian, pair_hessian
+from ..energy import BlockHessian, pair_hessian, pair_pattern
 from ..mesh import Mesh
 
 CONSTRUCTIONS = ("per-tet", "unique")
@@ -133,7 +134,11 @@ class SpringNetwork:
             axial, lateral = np.maximum(axial, 0.0), np.maximum(lateral, 0.0)
         nn = n[:, :, None] * n[:, None, :]
         k = (axial - lateral)[:, None, None] * nn + lateral[:, None, None] * np.eye(3)
-        return pair_hessian(self.n_nodes, self.edges[:, 0], self.edges[:, 1], k)
+        return pair_hessian(self.n_nodes, self.edges[:, 0], self.edges[:, 1], k, self._pattern)
+
+    @cached_property
+    def _pattern(self) -> tuple[np.ndarray, np.ndarray]:
+        return pair_pattern(self.edges[:, 0], self.edges[:, 1])
 
 
 def spring_network(
