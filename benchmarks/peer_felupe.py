@@ -193,7 +193,9 @@ class Problem:
         self.bulk = material.bulk_modulus
         self.tol = 1e-10 * self.built.force_scale  # N
         self.volume = cavity_volume(self.mesh)
-        self.ordering = dof_permutation(fill_reducing_ordering(self.mesh.nodes, self.mesh.edges))
+        self.ordering = dof_permutation(
+            fill_reducing_ordering(self.mesh.nodes, self.mesh.coupled_pairs)
+        )
 
     def plates_for(self, x: np.ndarray):
         plates = self.built.contact.with_anchors(x)

@@ -151,6 +151,19 @@ class Mesh:
         return self._edge_data[1]
 
     @cached_property
+    def coupled_pairs(self) -> np.ndarray:
+        """Unique node pairs (P, 2), i < j, that share a tetrahedron: the graph of the
+        stiffness matrix (the edges for 4-node tetrahedra; with the mid-edge nodes for
+        10-node ones), which a fill-reducing ordering must see."""
+        if self.order == 1:
+            return self.edges
+        a, b = np.triu_indices(self.tets.shape[1], k=1)
+        pairs = np.sort(np.stack([self.tets[:, a].ravel(), self.tets[:, b].ravel()], axis=1),
+                        axis=1).astype(np.int64)  # fmt: skip
+        keys = np.unique(pairs[:, 0] * self.n_nodes + pairs[:, 1])
+        return np.stack([keys // self.n_nodes, keys % self.n_nodes], axis=1)
+
+    @cached_property
     def tet_volumes(self) -> np.ndarray:
         """Volumes (mm^3) of the cells, curved faces included for 10-node tetrahedra."""
         if self.order == 1:

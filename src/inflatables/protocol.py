@@ -235,8 +235,8 @@ def inflate(exp: Experiment, linear: Cholesky, stats: SolverStats, tick) -> list
             )
             start = _extrapolate(history, target) if predicted else x
             res = free(energy, start, f"inflation to {mpa_to_kpa(target):.4g} kPa",
-                            linear=linear, reuse_base=reuse,
-                            predicted_from=x if predicted else None)  # fmt: skip
+                       linear=linear, reuse_base=reuse,
+                       predicted_from=x if predicted else None)  # fmt: skip
             stats.add(res)
             x = res.x
             return res
@@ -341,11 +341,11 @@ def compress(exp: Experiment, pressure: float, x_inflated: np.ndarray) -> Sweep:
             def solve(
                 term: ContactTerm, x: np.ndarray, reuse: bool, tol_factor: float
             ) -> MinimizeResult:
+                origin = state.x if predicted and x is start else None
                 res = exp.solve(Total((exp.built.elastic, load, term)), x, what,
                                 tol=exp.solve.force_tol * tol_factor, linear=linear,
                                 secants=secants, reuse_base=reuse,
-                                predicted_from=state.x if predicted and x is start else None,
-                                )  # fmt: skip
+                                predicted_from=origin)  # fmt: skip
                 stats.add(res)
                 return res
 
@@ -478,7 +478,7 @@ def run_curve(
     )  # fmt: skip
     exp = Experiment(spec, mesh, built, protocol, cavity_volume(mesh), solve,
                      protocol.closures(spec.radius),
-                     fill_reducing_ordering(mesh.nodes, mesh.edges))  # fmt: skip
+                     fill_reducing_ordering(mesh.nodes, mesh.coupled_pairs))  # fmt: skip
     linear = exp.factoriser()
     stats = SolverStats()
 

@@ -89,8 +89,9 @@ def _plain(value):
     raise TypeError(f"not JSON serialisable: {type(value).__name__}")
 
 
-def run_case(case: Case) -> dict:
-    """Simulate one case (one process, one core) and return its result as plain data.
+def run_case(case: Case, jobs: int = 1) -> dict:
+    """Simulate one case and return its result as plain data (``jobs``: processes for its
+    compression sweeps; its numbers do not depend on them).
 
     A case that cannot produce a result (a minimiser that does not converge, a mesh gmsh
     cannot make) returns ``{"failed": message, ...}``: never numbers. Failures are as
@@ -101,13 +102,13 @@ def run_case(case: Case) -> dict:
 
     start = time.perf_counter()
     try:
-        return _run_case(case, start)
+        return _run_case(case, start, jobs)
     except (ConvergenceError, PressureLimitError, MeshingError) as exc:
         return {"inputs": case.inputs(), "label": case.label, "failed": str(exc),
                 "wall_time_s": time.perf_counter() - start}  # fmt: skip
 
 
-def _run_case(case: Case, start: float) -> dict:
+def _run_case(case: Case, start: float, jobs: int) -> dict:
     from .simulation import simulate
 
     pressures, limit = list(case.pressures_kpa), None
@@ -116,7 +117,7 @@ def _run_case(case: Case, start: float) -> dict:
             result = simulate(
                 case.particle, case.model, pressures, trials=1, seed=case.seed,
                 mesh_size=case.mesh_size, solver=case.solver, protocol=dict(case.protocol),
-                jobs=1,
+                jobs=jobs,
             )  # fmt: skip
             break
         except PressureLimitError as exc:
@@ -186,7 +187,8 @@ def run_study(
     """Results of ``cases`` in order, from ``cache`` where present, else computed.
 
     ``executor``: any concurrent.futures executor (None: a process pool of ``jobs``
-    workers, or this process when ``jobs == 1``). Each result is stored in ``cache`` the
+    workers, or this process when ``jobs == 1``; a case run in this process uses the cores
+    for its compression sweeps, min(cores, 4) processes). Each result is stored in ``cache`` the
     moment it arrives, so an interrupted study loses at most the cases in flight.
     ``retry_failed``: recompute the cases cached as failures (after a change of solver
     or code that the key does not see), keep the cached results.
@@ -213,8 +215,9 @@ def run_study(
         bar = tqdm(total=len(cases), initial=len(cases) - len(todo), unit="case", desc="study")
     try:
         if todo and executor is None and jobs == 1:
+            sweeps = min(os.cpu_count() or 1, 4)
             for i in todo:
-                results[i] = _store(paths[i], run_case(cases[i]))
+                results[i] = _store(paths[i], run_case(cases[i], sweeps))
                 if bar:
                     bar.update(1)
         elif todo:

@@ -46,7 +46,9 @@ def add_run_args(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--trials", type=int, default=None,
                    help="N_r mesh realisations, for studies that have them")  # fmt: skip
-    p.add_argument("--jobs", type=int, default=1, help="cases run in parallel (default 1)")
+    p.add_argument("--jobs", type=int, default=1,
+                   help="cases run in parallel (default 1: one at a time, each using the "
+                        "cores for its compression sweeps)")  # fmt: skip
     p.add_argument("--cache", default=None, help="cache folder (default: OUT.cache)")
     p.add_argument(
         "--retry-failed",

@@ -162,7 +162,8 @@ class Staggering:
         (1e-4 moves the plate force of a frictional closure by < 1e-6 relative).
     loose : passes before the state settles are solved to ``loose`` x the force
         tolerance (the state they imply is already far more accurate than
-        ``tolerance``); the settled pass is then finished to the full tolerance.
+        ``tolerance``); the settled pass is then finished to the full tolerance and the
+        state checked again there, so ``loose`` changes the cost, not the answer.
     plain, relaxation : after ``plain`` passes, a change that stops halving switches
         to under-relaxed updates with this weight (ending two-cycles of points on the
         edge of a contact).
