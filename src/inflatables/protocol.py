@@ -223,7 +223,10 @@ def inflate(exp: Experiment, linear: Cholesky, stats: SolverStats, tick) -> list
     """
     inflated: list[Inflated] = []
     history = [(0.0, exp.mesh.nodes.copy())]
-    free = replace(exp.solve, max_step=np.inf)  # the step cap guards contact only
+    # The step cap guards contact. The condensed Newton inflates without it (6 iterations
+    # instead of 12 from the undeformed mesh); the spring network keeps it: uncapped, its
+    # quasi-Newton reaches other inflated states (the 1 mm quickstart's k at 1 psi: -1.6%).
+    free = replace(exp.solve, max_step=np.inf) if exp.solve.dilatation is not None else exp.solve
     for p in map(float, exp.protocol.pressures):
         x, reuse = history[-1][1], len(inflated) > 1
 
