@@ -2,7 +2,8 @@
 leave these identical (to 1e-8 relative; CONTRIBUTING.md).
 
 Cases (0 / 0.5 / 1 psi unless stated): springs a = 0, r/t = 0 on a 2 mm mesh with the
-modulus 180 kPa and on the paper's 1 mm mesh with its literal u_l and uniform wall; the
+modulus 180 kPa, on the 1 mm mesh with it (the README quickstart) and on the paper's 1 mm
+mesh with its literal u_l and uniform wall; the
 paper's neo-Hookean reading (C10 = 30 kPa, uniform wall) at r/t = 2 and the default Yeoh
 reading at r/t = 0, both on the 2 mm eighth model; type II particle A with the continuum
 model (2 mm, 0 / 0.25 / 0.5 psi). Each runs serially and with two compression jobs.
@@ -28,6 +29,9 @@ def cases():
     yield "springs a=0 r/t=0 2mm E=180kPa", dict(
         particle=TypeI.from_ratios(r_over_t=0.0), model=SpringModel(a=0.0, youngs_modulus=0.18),
         pressures=PSI, mesh_size=2.0)  # fmt: skip
+    yield "springs a=0 r/t=0 1mm E=180kPa (the README quickstart)", dict(
+        particle=TypeI.from_ratios(r_over_t=0.0), model=SpringModel(a=0.0), pressures=PSI,
+        mesh_size=1.0)  # fmt: skip
     yield "springs a=0 r/t=0 1mm literal u_l", dict(
         particle=TypeI.from_ratios(r_over_t=0.0, cavity_corner="offset"),
         model=SpringModel(a=0.0, u_l=0.018), pressures=PSI, mesh_size=1.0)  # fmt: skip
