@@ -168,15 +168,23 @@ def pair_pattern(i: np.ndarray, j: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.concatenate([i, j, i]), np.concatenate([i, j, j])
 
 
-def mirrored_hessian(n_nodes: int, r: np.ndarray, c: np.ndarray, k: np.ndarray) -> BlockHessian:
+def mirrored_hessian(
+    n_nodes: int, r: np.ndarray, c: np.ndarray, k: np.ndarray,
+    pattern: tuple[np.ndarray, np.ndarray] | None = None,
+) -> BlockHessian:  # fmt: skip
     """Hessian with block (r, c) = k and its mirror (c, r) = k^T, for r != c.
 
     Both are listed (not ``half``): the lower triangle then sums the blocks of each pair in
-    the same order whichever way round its faces list it."""
-    return BlockHessian(
-        n_nodes, np.concatenate([r, c]), np.concatenate([c, r]),
-        np.concatenate([k, np.swapaxes(k, 1, 2)]),
-    )  # fmt: skip
+    the same order whichever way round its faces list it. ``pattern``: the rows and cols of
+    :func:`mirrored_pattern` kept by the caller (a fixed pattern)."""
+    rows, cols = pattern if pattern is not None else mirrored_pattern(r, c)
+    return BlockHessian(n_nodes, rows, cols, np.concatenate([k, np.swapaxes(k, 1, 2)]),
+                        fixed_pattern=pattern is not None)  # fmt: skip
+
+
+def mirrored_pattern(r: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The rows and cols of :func:`mirrored_hessian`'s blocks."""
+    return np.concatenate([r, c]), np.concatenate([c, r])
 
 
 def scatter_nodes(n_nodes: int, idx: np.ndarray, vectors: np.ndarray) -> np.ndarray:

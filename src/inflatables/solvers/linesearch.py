@@ -11,6 +11,14 @@ from .result import max_node_force
 NOISE = 1e-10
 
 
+def _evaluate(energy: EnergyTerm, x: np.ndarray, fixed) -> tuple[float, np.ndarray, float]:
+    """Energy, gradient (held DOFs zeroed) and largest nodal force at a trial point."""
+    e, g = energy.value_and_gradient(x)
+    if fixed is not None:
+        g = np.where(fixed, 0.0, g)
+    return e, g, max_node_force(g)
+
+
 def backtrack(
     energy: EnergyTerm, x, e, fmax, d, slope, fixed=None, armijo=1e-4, alpha=1.0, min_alpha=1e-8
 ):
@@ -26,11 +34,8 @@ def backtrack(
     evaluations = 0
     while alpha >= min_alpha:
         x_new = x + alpha * d
-        e_new, g_new = energy.value_and_gradient(x_new)
+        e_new, g_new, f_new = _evaluate(energy, x_new, fixed)
         evaluations += 1
-        if fixed is not None:
-            g_new = np.where(fixed, 0.0, g_new)
-        f_new = max_node_force(g_new)
         noise = NOISE * max(abs(e), abs(e_new), 1e-300)
         if np.isfinite(e_new) and (
             e_new <= e + armijo * alpha * slope or (abs(e_new - e) <= noise and f_new < fmax)
@@ -57,11 +62,8 @@ def backtrack_merit(
     evaluations = 0
     while alpha >= min_alpha:
         x_new = x + alpha * d
-        e_new, g_new = energy.value_and_gradient(x_new)
+        e_new, g_new, f_new = _evaluate(energy, x_new, fixed)
         evaluations += 1
-        if fixed is not None:
-            g_new = np.where(fixed, 0.0, g_new)
-        f_new = max_node_force(g_new)
         if np.isfinite(e_new):
             theta, rates = cond.field.dilatations(x_new)
             carried = cond.theta + alpha * step

@@ -20,7 +20,7 @@ from functools import cached_property
 import numpy as np
 
 from ..elements import triangle_rule, triangle_shape
-from ..energy import BlockHessian, scatter_nodes
+from ..energy import BlockHessian, mirrored_hessian, mirrored_pattern, scatter_nodes
 from ..mesh import Mesh
 
 
@@ -58,19 +58,20 @@ class CavityVolume:
         V has no positive semi-definite part to keep, so ``definite`` is ignored.
         """
         pos = x[self.faces]  # (F, 3, 3)
-        rows, cols = self._pattern
+        r, c = self._pairs
         opposite = np.concatenate([pos[:, 2], pos[:, 0], pos[:, 1]])
-        k = -_skew(opposite) / 6.0
-        return BlockHessian(self.n_nodes, rows, cols, np.concatenate([k, np.swapaxes(k, 1, 2)]),
-                            fixed_pattern=True)  # fmt: skip
+        return mirrored_hessian(self.n_nodes, r, c, -_skew(opposite) / 6.0, self._pattern)
+
+    @cached_property
+    def _pairs(self) -> tuple[np.ndarray, np.ndarray]:
+        """The cyclic node pairs (a, b) of each face."""
+        f = self.faces
+        return (np.concatenate([f[:, 0], f[:, 1], f[:, 2]]),
+                np.concatenate([f[:, 1], f[:, 2], f[:, 0]]))  # fmt: skip
 
     @cached_property
     def _pattern(self) -> tuple[np.ndarray, np.ndarray]:
-        """Rows and cols of the blocks (a, b) of each cyclic pair of a face, then (b, a)."""
-        f = self.faces
-        r = np.concatenate([f[:, 0], f[:, 1], f[:, 2]])
-        c = np.concatenate([f[:, 1], f[:, 2], f[:, 0]])
-        return np.concatenate([r, c]), np.concatenate([c, r])
+        return mirrored_pattern(*self._pairs)
 
     def area_vectors(self, x: np.ndarray) -> np.ndarray:
         """Oriented area vectors A_f (F, 3), mm^2, pointing out of the cavity."""
