@@ -38,7 +38,8 @@ def test_example_02_continuum_signs_of_dk_dp():
 
 def test_example_03_type_ii_stiffens_and_grows():
     table = _load("03_type_ii_particle").main(["--quick"])
-    assert table["k_over_k0"][1] == pytest.approx(1.1010, abs=1e-3)
+    # closed by 2 mm, the experiments (1.1010 when it closed by 10% of 2R, 4 mm)
+    assert table["k_over_k0"][1] == pytest.approx(1.0648, abs=1e-3)
     assert table["radius_mm"][1] / table["radius_mm"][0] == pytest.approx(1.0045, abs=2e-4)
 
 

@@ -18,9 +18,28 @@ from inflatables.solvers import SolverOptions
 from inflatables.units import PSI_IN_KPA
 
 
-def test_closures_follow_the_paper():
-    closures = Protocol((0.0,)).closures(radius=10.0)
-    assert np.allclose(closures, [0.35, 0.70, 1.05, 1.40, 1.75, 2.0])  # 10% of 2R = 2 mm
+def test_closures_follow_the_experiments():
+    """Default: the experiments' 2 mm of plate travel whatever the size (10% of 2R for
+    type I, 5% for the 40 mm type II discs); max_strain gives a fraction of 2R instead."""
+    for radius in (10.0, 20.0):
+        closures = Protocol((0.0,)).closures(radius=radius)
+        assert np.allclose(closures, [0.35, 0.70, 1.05, 1.40, 1.75, 2.0])
+        assert Protocol((0.0,)).fit_window(radius) == 2.0
+    by_strain = Protocol((0.0,), max_strain=0.1)
+    assert by_strain.closures(20.0)[-1] == pytest.approx(4.0)
+    assert by_strain.fit_window(20.0) == pytest.approx(4.0)
+    assert Protocol((0.0,), closure=1.0).closures(20.0)[-1] == 1.0
+    assert Protocol((0.0,), closure=3.0, fit_closure=1.5).fit_window(20.0) == 1.5
+    assert Protocol((0.0,), fit_max_strain=0.025).fit_window(20.0) == pytest.approx(1.0)
+
+
+def test_closure_beyond_the_particle_is_refused():
+    with pytest.raises(ValueError, match=r"closure = 6 mm: allowed range \(0, 5 mm\]"):
+        Protocol((0.0,), closure=6.0).closures(radius=5.0)
+    with pytest.raises(ValueError, match="default, the experiments'"):
+        Protocol((0.0,)).closures(radius=1.5)
+    with pytest.raises(ValueError, match="fit_max_strain = 0.1: the fit window"):
+        Protocol((0.0,), fit_max_strain=0.1).fit_window(radius=20.0)  # 4 mm > 2 mm
 
 
 @pytest.mark.parametrize(
@@ -31,7 +50,12 @@ def test_closures_follow_the_paper():
         ({"pressures": (0.0, 2e-3, 1e-3)}, "increase"),
         ({"pressures": (0.0,), "step": 0.0}, "step"),
         ({"pressures": (0.0,), "max_strain": 0.8}, "max_strain"),
-        ({"pressures": (0.0,), "fit_max_strain": 0.2}, "fit_max_strain"),
+        ({"pressures": (0.0,), "max_strain": 0.1, "fit_max_strain": 0.2}, "fit_max_strain"),
+        ({"pressures": (0.0,), "closure": -1.0}, "closure = -1.0 mm"),
+        ({"pressures": (0.0,), "closure": 2.0, "max_strain": 0.1}, "give one"),
+        ({"pressures": (0.0,), "closure": 2.0, "fit_closure": 3.0}, "fit_closure"),
+        ({"pressures": (0.0,), "fit_closure": 1.0, "fit_max_strain": 0.05}, "give one"),
+        ({"pressures": (0.0,), "moving": "top"}, "moving"),
     ],
 )
 def test_bad_protocol_options_are_named(kwargs, name):
@@ -61,7 +85,7 @@ def test_k_is_proportional_to_size_at_fixed_ratios(paper_particle, coarse_mesh):
                 paper_particle.scaled(s),
                 model,
                 coarse_mesh.scaled(s),
-                Protocol(pressures, step=0.35 * s),
+                Protocol(pressures, step=0.35 * s, max_strain=0.1),  # closure ~ s
             )
         )
     assert np.allclose(curves[1].stiffness / curves[0].stiffness, 1.5, rtol=1e-6)
@@ -145,3 +169,28 @@ def test_k0_does_not_depend_on_the_other_pressures_nor_on_jobs(tmp_path, mesh_si
         runs = [("0,0.2psi", 1), ("0,0.2psi", 2)]
     results = [_k0(tmp_path, f"run{i}", p, j, mesh_size) for i, (p, j) in enumerate(runs)]
     assert all(r == results[0] for r in results), results  # identical to the last digit
+
+
+def test_one_moving_plate_gives_the_same_forces(paper_particle, coarse_mesh):
+    """The materials tester moves one plate; closing both by half is the same equilibrium
+    translated along x (planes, a translation-invariant energy), so the same forces."""
+    model = SpringModel(a=0.0)
+    protocol = {"pressures": (0.0, 2.0e-3), "closure": 0.7}
+    both, one = (
+        run_curve(paper_particle, model, coarse_mesh, Protocol(**protocol, moving=m), jobs=1)
+        for m in ("both", "one")
+    )
+    for a, b in zip(both.records, one.records, strict=True):
+        assert np.allclose(b.forces, a.forces, rtol=1e-6, atol=1e-9)
+        assert np.allclose(b.forces_other_plate, b.forces, rtol=1e-6, atol=1e-9)
+    shift = one.records[0].compressed[:, 0] - both.records[0].compressed[:, 0]
+    assert np.allclose(shift, -0.35, atol=1e-5)  # the right plate moved all 0.7 mm
+
+
+def test_one_moving_plate_needs_both_plates_simulated(paper_particle):
+    from inflatables.meshing import mesh_particle
+    from inflatables.models.continuum import ContinuumModel
+
+    mesh = mesh_particle(paper_particle, 3.0, seed=0, order=2, symmetry="eighth")
+    with pytest.raises(ValueError, match="moving = 'one'.*symmetry 'full'"):
+        run_curve(paper_particle, ContinuumModel(), mesh, Protocol((0.0,), moving="one"))

@@ -28,6 +28,11 @@ RECORDED = {
         "springs": [0.21423847331500168, 0.18712610391751983],
         "continuum": [0.07322157314332825, 0.07848208845903092],
     },
+    4: {  # the experiments' protocol: 2 mm of plate travel for every particle (type I
+        # unchanged: 2 mm is its 10% of 2R; the type II discs closed to 4 mm before)
+        "springs": [0.21423847331500168, 0.18712610391751983],
+        "continuum": [0.07322157314332825, 0.07848208845903092],
+    },
 }
 REFERENCE_CASES = {
     "springs": Case(TypeI.from_ratios(r_over_t=0.0), SpringModel(a=0.0), (0.0, 2.0),

@@ -13,6 +13,7 @@ import sys
 
 from . import __version__
 from .commands import analyze as analyze_command
+from .commands import material as material_command
 from .commands import reproduce as reproduce_command
 from .commands import simulate as simulate_command
 from .commands import study as study_command
@@ -22,6 +23,7 @@ COMMANDS = {
     "analyze": analyze_command,
     "study": study_command,
     "reproduce": reproduce_command,
+    "material": material_command,
 }
 
 

@@ -1,5 +1,6 @@
 """Materials of the continuum model: a law from :mod:`inflatables.laws`, its constants and
-the bulk-modulus ratio, plus the named presets (each with its source).
+the bulk-modulus ratio, plus the named presets (material files shipped with the package,
+each with its source and uncertainty band).
 
 Constants are in the law's units (MPa for moduli, ``-`` for exponents); the CLI reads
 moduli in kPa (:mod:`inflatables.units`).
@@ -8,6 +9,7 @@ moduli in kPa (:mod:`inflatables.units`).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -59,19 +61,16 @@ class Material:
         return 9 * k * mu / (3 * k + mu)
 
 
-#: Named presets. The paper's neo-Hookean constant: C1 = 30 kPa (Y = 6 C1 = 180 kPa).
-PRESETS = {
-    "paper-neo-hookean": Material(
-        "neo-hookean", (0.03,), source="Pashine et al., Eq. 1: C1 = 30 kPa"
-    ),
-    # Ecoflex 00-50, Yeoh: the SOROTOKI material preset (B. Caasenbrood, github.com/
-    # BJCaasenbrood/SorotokiCode, +preset/+material/Ecoflex0050.m), which matches a Yeoh
-    # fit to failure of the Ecoflex 00-50 tensile data of Marechal et al., "Toward a
-    # common framework and database of materials for soft robotics", Soft Robotics 8
-    # (2021), data at doi:10.5281/zenodo.3611329. Small-strain E = 87 kPa.
-    "ecoflex-0050-yeoh": Material(
-        "yeoh",
-        (0.0145, 0.0001, 0.0),
-        source="SOROTOKI Ecoflex0050 preset; Marechal et al., Soft Robotics 8 (2021) data",
-    ),  # fmt: skip
-}
+def _load_presets() -> dict[str, Material]:
+    """The material files shipped in ``inflatables/presets`` (one JSON file each, with
+    its source and uncertainty band: :mod:`inflatables.material_files`), by name."""
+    from .material_files import read_material
+
+    folder = Path(__file__).with_name("presets")
+    return {p.stem: read_material(p).material for p in sorted(folder.glob("*.json"))}
+
+
+#: Named presets (files in ``inflatables/presets``): ``paper-neo-hookean`` (the paper's
+#: C1 = 30 kPa, Y = 6 C1 = 180 kPa) and ``ecoflex-0050-yeoh`` (the SOROTOKI preset, a
+#: Yeoh fit of Marechal et al.'s Ecoflex 00-50 data), each with its source.
+PRESETS: dict[str, Material] = _load_presets()

@@ -105,3 +105,26 @@ def plot_study(results: list[dict], path: Path, column: str, label: str) -> None
     ax.legend(ncol=2, fontsize=7, title="solid: continuum, dashed: springs", title_fontsize=7)
     fig.savefig(path, dpi=150)
     plt.close(fig)
+
+
+def plot_material_fit(
+    curves: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]],
+    path: Path,
+    title: str = "",
+) -> None:
+    """Measured nominal stress (points) and the fitted law (line) per load case, in kPa.
+
+    ``curves``: mode -> (measured stretch, measured stress, model stretch, model stress),
+    stresses in kPa."""
+    fig, ax = plt.subplots(figsize=(5.5, 4.2), constrained_layout=True)
+    for i, (mode, (lam, stress, lam_fit, stress_fit)) in enumerate(curves.items()):
+        ax.plot(lam, stress, "o", ms=4, mfc="none", color=f"C{i}", label=f"{mode} (data)")
+        ax.plot(lam_fit, stress_fit, "-", color=f"C{i}", label=f"{mode} (fit)")
+    ax.axhline(0.0, color="0.6", lw=0.8, ls=":")
+    ax.set_xlabel("stretch lambda (-)")
+    ax.set_ylabel("nominal stress (kPa)")
+    ax.legend(fontsize=8)
+    if title:
+        ax.set_title(title, fontsize=9)
+    fig.savefig(path, dpi=150)
+    plt.close(fig)

@@ -5,12 +5,14 @@ At each pressure p (increasing from 0):
 1. **inflate** the free particle from the previous inflated state to equilibrium at p
    (energy U_elastic - p V); record R(p), H(p), V(p) and the top 1% of strains;
 2. **touch**: place the two plates at first contact with the inflated particle;
-3. **close** them symmetrically (each plate by half the closure) in steps of 0.35 mm up
-   to ``max_strain`` times the undeformed diameter 2R (docs/errata.md, 6: 10%, i.e. 2 mm
-   for R = 10 mm), minimising at fixed p after each step, and record the normal force
-   on one plate;
-4. **fit** k (N/mm) by least squares over closures up to ``fit_max_strain`` 2R, and
-   **record** everything measured at p.
+3. **close** them (both by half the closure, or one by all of it: the same equilibrium
+   up to a rigid translation) in steps of 0.35 mm up to the total closure, by default the
+   experiments' 2 mm of plate travel from the first contact ("The maximum displacement
+   is 2 mm", Methods; 10% of 2R for the type I particles, 5% for the type II discs; a
+   fraction of 2R instead with ``max_strain``), minimising at fixed p after each step,
+   and record the normal force on one plate;
+4. **fit** k (N/mm) by least squares over the closures in the fit window (default: all
+   of them), and **record** everything measured at p.
 
 Every equilibrium must reach the force tolerance; otherwise the curve stops with an
 error (:class:`PressureLimitError` if the inflation itself fails), never with a number.
@@ -61,24 +63,46 @@ class PressureLimitError(RuntimeError):
         self.held_kpa = held_kpa
 
 
+#: The experiments' plate travel (mm): "The maximum displacement is 2 mm" (paper, Methods).
+EXPERIMENT_CLOSURE = 2.0
+
+#: Ways of moving the plates (see :class:`Protocol`).
+MOVING = ("both", "one")
+
+
 @dataclass(frozen=True)
 class Protocol:
     """Compression protocol (lengths in mm, pressures in MPa).
 
     pressures : increasing, starting at 0 (k0 is the stiffness at p = 0).
     step : plate closure per step (paper 0.35 mm).
-    max_strain : total closure as a fraction of the undeformed diameter 2R (0.10).
-    fit_max_strain : fit window as a fraction of 2R (0.10).
+    closure : total plate closure (mm), counted from the first contact. The default
+        (``closure`` and ``max_strain`` both None) is the experiments' protocol,
+        :data:`EXPERIMENT_CLOSURE` = 2 mm whatever the particle's size (10% of 2R for
+        the 20 mm type I particles, 5% for the 40 mm type II discs).
+    max_strain : total closure as a fraction of the undeformed diameter 2R instead
+        (docs/errata.md, 6: the paper's "10%"); give ``closure`` or ``max_strain``.
+    fit_closure, fit_max_strain : the fit window in mm or as a fraction of 2R (at most
+        the total closure; default: the whole closure).
     fit_through_origin : fit F = k d instead of F = k d + b.
     top_fraction : fraction of largest strains averaged for the "top 1%" (0.01).
+    moving : ``"both"`` plates close symmetrically by half the closure each, or ``"one"``
+        moves by the whole closure and the other stays, as in the materials tester.
+        For plates that are planes (flat or rough) the two are the same equilibrium up to
+        a rigid translation of everything along the compression axis, so the forces are
+        the same (shown in the tests); a model cut by the symmetry plane x = 0 can only
+        close both.
     """
 
     pressures: tuple[float, ...]
     step: float = 0.35
-    max_strain: float = 0.10
-    fit_max_strain: float = 0.10
+    closure: float | None = None
+    max_strain: float | None = None
+    fit_closure: float | None = None
+    fit_max_strain: float | None = None
     fit_through_origin: bool = False
     top_fraction: float = 0.01
+    moving: str = "both"
 
     def __post_init__(self) -> None:
         p = np.asarray(self.pressures, dtype=float)
@@ -91,21 +115,94 @@ class Protocol:
             )
         if not (0 < self.step):
             raise ValueError(f"step = {self.step!r} mm: must be > 0 mm")
-        if not (0 < self.max_strain <= 0.5):
-            raise ValueError(f"max_strain = {self.max_strain!r}: allowed range (0, 0.5]")
-        if not (0 < self.fit_max_strain <= self.max_strain):
+        for name, mm in (("closure", self.closure), ("fit_closure", self.fit_closure)):
+            if mm is not None and not (np.isfinite(mm) and mm > 0):
+                raise ValueError(f"{name} = {mm!r} mm: must be > 0 mm")
+        for name, ratio in (("max_strain", self.max_strain),
+                            ("fit_max_strain", self.fit_max_strain)):  # fmt: skip
+            if ratio is not None and not (0 < ratio <= 0.5):
+                raise ValueError(f"{name} = {ratio!r}: allowed range (0, 0.5]")
+        if self.closure is not None and self.max_strain is not None:
             raise ValueError(
-                f"fit_max_strain = {self.fit_max_strain!r}: allowed range (0, max_strain = "
-                f"{self.max_strain}]"
+                f"closure = {self.closure!r} mm and max_strain = {self.max_strain!r}: give one "
+                "of them (the total closure in mm, or as a fraction of 2R)"
             )
+        if self.fit_closure is not None and self.fit_max_strain is not None:
+            raise ValueError(
+                f"fit_closure = {self.fit_closure!r} mm and fit_max_strain = "
+                f"{self.fit_max_strain!r}: give one of them"
+            )
+        if self.fit_max_strain is not None and self.max_strain is not None:
+            if self.fit_max_strain > self.max_strain:
+                raise ValueError(
+                    f"fit_max_strain = {self.fit_max_strain!r}: allowed range (0, max_strain = "
+                    f"{self.max_strain}]"
+                )
+        if self.fit_closure is not None and self.closure is not None:
+            if self.fit_closure > self.closure:
+                raise ValueError(
+                    f"fit_closure = {self.fit_closure!r} mm: allowed range (0, closure = "
+                    f"{self.closure} mm]"
+                )
         if not (0 < self.top_fraction <= 1):
             raise ValueError(f"top_fraction = {self.top_fraction!r}: allowed range (0, 1]")
+        if self.moving not in MOVING:
+            raise ValueError(f"moving = {self.moving!r}: allowed values are {', '.join(MOVING)}")
+
+    def total_closure(self, radius: float) -> float:
+        """The total plate closure (mm) for a particle of undeformed radius ``radius`` (mm);
+        ValueError if it exceeds R (a closure of half the diameter)."""
+        if self.max_strain is not None:
+            return float(self.max_strain * 2 * radius)
+        total = EXPERIMENT_CLOSURE if self.closure is None else float(self.closure)
+        if total > radius:
+            what = "closure" if self.closure is not None else "closure (default, the experiments')"
+            raise ValueError(
+                f"{what} = {total:g} mm: allowed range (0, {radius:g} mm] for this particle "
+                f"(at most half its diameter 2R = {2 * radius:g} mm); set the closure in mm "
+                "or max_strain"
+            )
+        return total
+
+    def fit_window(self, radius: float) -> float:
+        """The largest closure (mm) the stiffness fit uses (at most the total closure)."""
+        total = self.total_closure(radius)
+        if self.fit_closure is not None:
+            window = float(self.fit_closure)
+        elif self.fit_max_strain is not None:
+            window = float(self.fit_max_strain * 2 * radius)
+        else:
+            return total
+        if window > total * (1 + 1e-12):
+            name = "fit_closure" if self.fit_closure is not None else "fit_max_strain"
+            value = self.fit_closure if self.fit_closure is not None else self.fit_max_strain
+            raise ValueError(
+                f"{name} = {value!r}: the fit window ({window:g} mm) exceeds the total "
+                f"closure ({total:g} mm)"
+            )
+        return window
 
     def closures(self, radius: float) -> np.ndarray:
-        """Plate closures (mm) of the compression steps, the last one exactly 2R max_strain."""
-        total = self.max_strain * 2 * radius
+        """Plate closures (mm) of the compression steps, the last one exactly the total."""
+        total = self.total_closure(radius)
         n = math.ceil(total / self.step - 1e-9)
         return np.minimum(self.step * np.arange(1, n + 1), total)
+
+    def describe(self, radius: float) -> dict:
+        """The protocol as plain data, with the closures it implies for radius R (mm)."""
+        return {
+            "step_mm": self.step,
+            "closure_mm": self.total_closure(radius),
+            "closure_option_mm": self.closure,
+            "max_strain_of_diameter": self.max_strain,
+            "fit_window_mm": self.fit_window(radius),
+            "fit_closure_option_mm": self.fit_closure,
+            "fit_max_strain_of_diameter": self.fit_max_strain,
+            "fit_through_origin": self.fit_through_origin,
+            "top_fraction": self.top_fraction,
+            "moving": self.moving,
+            "closures_mm": list(map(float, self.closures(radius))),
+        }
 
 
 @dataclass(frozen=True, eq=False)
@@ -335,10 +432,14 @@ def compress(exp: Experiment, pressure: float, x_inflated: np.ndarray) -> Sweep:
         def close(target: float, step: int = step, what: str = what) -> MinimizeResult:
             if not np.isclose(target, exp.closures[step]):
                 what = f"{what} (closure {target:.4g} mm)"
-            plates = state.contact.moved(None if left0 is None else left0 + target / 2,
-                                         right0 - target / 2)  # fmt: skip
+            plates = _moved(state.contact, exp.protocol.moving, left0, right0, target)
             predicted = plates.smooth and len(state.history) > 1
             start = _extrapolate(state.history, target) if predicted else state.x
+            if not predicted and exp.protocol.moving == "one":
+                # the particle starts where the plates' midplane has moved (as it does
+                # in the symmetric closure), not squeezed from one side
+                start = start.copy()
+                start[:, 0] -= 0.5 * (target - state.history[-1][0])
             before = stats.iterations
 
             def solve(
@@ -365,6 +466,24 @@ def compress(exp: Experiment, pressure: float, x_inflated: np.ndarray) -> Sweep:
         forces.append(factor * f_right)
         others.append(factor * f_left)
     return Sweep(np.array(forces), np.array(others), iterations, state.x, stats)
+
+
+ONE_PLATE_MIRRORED = (
+    "moving = 'one': this model is cut by the symmetry plane x = 0 and simulates one plate; "
+    "it can only close both (the same equilibrium, translated); use the full model "
+    "(symmetry 'full') to move one plate"
+)
+
+
+def _moved(contact: ContactTerm, moving: str, left0: float | None, right0: float,
+           closure: float) -> ContactTerm:  # fmt: skip
+    """The plates closed by ``closure`` (mm) from their first contact at (left0, right0):
+    both by half (``moving="both"``), or the right one by all of it (``"one"``)."""
+    if moving == "one":
+        if left0 is None:
+            raise ValueError(ONE_PLATE_MIRRORED)
+        return contact.moved(left0, right0 - closure)
+    return contact.moved(None if left0 is None else left0 + closure / 2, right0 - closure / 2)
 
 
 def _worker_init() -> None:
@@ -422,7 +541,7 @@ def record(exp: Experiment, inflated: Inflated, sweep: Sweep) -> PressureRecord:
     """k from the sweep's force-closure curve, and R, H, V and the strains at p."""
     disp = np.r_[0.0, exp.closures]
     k, b = fit_stiffness(
-        disp, sweep.forces, exp.protocol.fit_max_strain * 2 * exp.particle.radius,
+        disp, sweep.forces, exp.protocol.fit_window(exp.particle.radius),
         exp.protocol.fit_through_origin,
     )  # fmt: skip
     x = inflated.x
@@ -472,6 +591,9 @@ def run_curve(
     if not (isinstance(jobs, int) and jobs >= 1):
         raise ValueError(f"jobs = {jobs!r}: must be an integer >= 1")
     built = built if built is not None else model.build(mesh, spec)
+    protocol.fit_window(spec.radius)  # the closure against the particle's size
+    if protocol.moving == "one" and built.contact.touching(mesh.nodes)[0] is None:
+        raise ValueError(ONE_PLATE_MIRRORED)
     solver = (solver or SolverOptions()).resolved(model.default_solver, model.default_force_tol)
     assert solver.method is not None and solver.force_tol is not None
     solve = Equilibrium(

@@ -127,12 +127,7 @@ class SimulationResult:
             "protocol": {
                 "pressures_kPa": list(map(float, self.pressures_kpa)),
                 "pressures_psi": list(map(float, kpa_to_psi(self.pressures_kpa))),
-                "step_mm": self.protocol.step,
-                "max_strain_of_diameter": self.protocol.max_strain,
-                "fit_max_strain_of_diameter": self.protocol.fit_max_strain,
-                "fit_through_origin": self.protocol.fit_through_origin,
-                "top_fraction": self.protocol.top_fraction,
-                "closures_mm": list(map(float, self.protocol.closures(self.particle.radius))),
+                **self.protocol.describe(self.particle.radius),
             },
             "solver": self.solver.resolved(
                 self.model.default_solver, self.model.default_force_tol
@@ -180,7 +175,8 @@ def simulate(
     mesh_size : target tetrahedron edge length (mm).
     solver : minimiser options (:class:`~inflatables.protocol.SolverOptions`).
     protocol : overrides of :class:`~inflatables.protocol.Protocol` fields other than
-        the pressures (``step``, ``max_strain``, ``fit_max_strain``, ...).
+        the pressures (``step``, ``closure`` in mm or ``max_strain``, ``fit_closure``,
+        ``moving``, ...; default: the experiments' 2 mm).
     out : folder for the result files, or None to write nothing. It is checked and locked
         before the computation (:mod:`inflatables.output_folder`); a failed run writes
         nothing, a re-run replaces the previous run's files and keeps others.
@@ -195,6 +191,7 @@ def simulate(
     p = pressures_mpa(pressures)
     p = np.unique(np.r_[0.0, p]) if p.min() > 0 else np.unique(p)
     proto = Protocol(pressures=tuple(map(float, p)), **(protocol or {}))
+    proto.fit_window(particle.radius)  # the closure against this particle's size, up front
     from .output_folder import reserve
 
     reservation = reserve(out) if out is not None else None  # checked and locked up front

@@ -17,6 +17,7 @@ from dataclasses import replace
 from ..estimates import check, estimate
 from ..geometry import GeometryError, TypeI, TypeII
 from ..laws import LAWS, get_law
+from ..material_files import MaterialFileError, find_material
 from ..materials import PRESETS, Material
 from ..meshing import MeshingError
 from ..models.contact import CONTACTS, FlatContact, RoughContact
@@ -129,9 +130,9 @@ def add_args(p: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--model",
         choices=["springs", *LAWS],
-        default="springs",
-        help="springs: the paper's spring network (Eq. 4); "
-        f"{', '.join(LAWS)}: the continuum model (10-node tetrahedra)",
+        default=None,
+        help="springs: the paper's spring network (Eq. 4; default, or the law of "
+        f"--material); {', '.join(LAWS)}: the continuum model (10-node tetrahedra)",
     )
     g.add_argument(
         "--a",
@@ -161,9 +162,11 @@ def add_args(p: argparse.ArgumentParser) -> None:
         default=None,
         help="springs: construction (default per-tet: 12 per tetrahedron)",
     )
-    g.add_argument("--material", choices=sorted(PRESETS), default=None,
-                   help="continuum: material preset (default paper-neo-hookean for "
-                   "neo-hookean, ecoflex-0050-yeoh for yeoh)")  # fmt: skip
+    g.add_argument("--material", default=None, metavar="PRESET|FILE",
+                   help=f"continuum: a material preset ({', '.join(sorted(PRESETS))}) or a "
+                   "material file (inflatables material fit writes one); --model defaults "
+                   "to its law (default preset paper-neo-hookean for neo-hookean, "
+                   "ecoflex-0050-yeoh for yeoh)")  # fmt: skip
     g.add_argument(
         "--constants",
         default=None,
@@ -223,17 +226,41 @@ def add_args(p: argparse.ArgumentParser) -> None:
         default=0.35,
         help="plate closure step in mm (default 0.35)",
     )
-    g.add_argument(
+    closure = g.add_mutually_exclusive_group()
+    closure.add_argument(
+        "--closure-mm",
+        type=positive("mm"),
+        default=None,
+        metavar="MM",
+        help="total plate closure from the first contact in mm (default 2, the "
+        "experiments' maximum plate displacement); also the fit window unless set below",
+    )
+    closure.add_argument(
         "--max-strain",
         type=number(low=0.0, high=0.5, low_open=True),
-        default=0.10,
-        help="total closure / 2R (default 0.10)",
+        default=None,
+        help="total closure as a fraction of 2R instead (the paper's '10%%' is 0.10)",
     )
-    g.add_argument(
+    fit = g.add_mutually_exclusive_group()
+    fit.add_argument(
+        "--fit-closure-mm",
+        type=positive("mm"),
+        default=None,
+        metavar="MM",
+        help="fit window in mm (default: the whole closure)",
+    )
+    fit.add_argument(
         "--fit-max-strain",
         type=number(low=0.0, high=0.5, low_open=True),
         default=None,
-        help="fit window as closure / 2R (default: --max-strain)",
+        help="fit window as closure / 2R (default: the whole closure)",
+    )
+    g.add_argument(
+        "--moving",
+        choices=["both", "one"],
+        default="both",
+        help="plates that move: both by half the closure (default), or one by all of it as "
+        "in the materials tester (the same forces; needs --symmetry full)",
     )
     g.add_argument("--fit-through-origin", action="store_true", help="fit F = k d")
     g.add_argument(
@@ -357,6 +384,9 @@ def model_from_args(args: argparse.Namespace):
         )  # fmt: skip
     kappa = 1000.0 if args.kappa_ratio is None else args.kappa_ratio
     material_constants: tuple[float, ...] = ()
+    if args.constants is not None and args.material is not None:
+        raise ValueError("--material and --constants: give one (a preset or file, or the "
+                         "constants in kPa)")  # fmt: skip
     try:
         if args.constants is not None:
             material_constants = constants_from_args(args.constants, args.model)
@@ -364,8 +394,14 @@ def model_from_args(args: argparse.Namespace):
         else:
             preset = args.material or DEFAULT_PRESET.get(args.model)
             if preset is None:
-                raise ValueError(f"--model {args.model}: no preset; give --constants in kPa")
-            material = replace(PRESETS[preset], kappa_ratio=kappa)
+                raise ValueError(f"--model {args.model}: no preset; give --constants in kPa "
+                                 "or --material FILE")  # fmt: skip
+            try:
+                found = find_material(preset).material
+            except MaterialFileError as exc:
+                raise ValueError(f"--material {preset}: {exc}") from None
+            kappa = found.kappa_ratio if args.kappa_ratio is None else kappa
+            material = replace(found, kappa_ratio=kappa)
             if material.law != args.model:
                 raise ValueError(f"--material {preset} is a {material.law} law, not {args.model}")
     except ValueError as exc:
@@ -406,6 +442,7 @@ def _describe(result, args) -> None:
 
 #: Parameters whose names the library's messages start with -> the options that set them.
 TYPED = {"mesh_size": "--mesh-size", "fit_max_strain": "--fit-max-strain",
+         "closure": "--closure-mm", "fit_closure": "--fit-closure-mm", "moving": "--moving",
          "max_strain": "--max-strain", "step": "--step", "trials": "--trials",
          "seed": "--seed", "force_tol": "--force-tol", "solver": "--solver"}  # fmt: skip
 
@@ -418,8 +455,22 @@ def _fail(message: str, code: int) -> int:
     return code
 
 
+def resolve_model(args: argparse.Namespace) -> None:
+    """``--model`` left out: the law of ``--material`` if given, else springs."""
+    if args.model is not None:
+        return
+    if args.material is not None:
+        try:
+            args.model = find_material(args.material).material.law
+        except MaterialFileError as exc:
+            raise ValueError(f"--material {args.material}: {exc}") from None
+    else:
+        args.model = "springs"
+
+
 def run(args: argparse.Namespace) -> int:
     try:
+        resolve_model(args)
         spec = particle_from_args(args)
         springs = args.model == "springs"
         contact = args.contact or ("rough" if springs else "flat")
@@ -427,9 +478,16 @@ def run(args: argparse.Namespace) -> int:
         model = model_from_args(args)
         pressures = pressures_mpa(args.pressures)
         solver = SolverOptions(method=args.solver, force_tol=args.force_tol)
-        fit = args.fit_max_strain if args.fit_max_strain is not None else args.max_strain
-        protocol = {"step": args.step, "max_strain": args.max_strain, "fit_max_strain": fit,
-                    "fit_through_origin": args.fit_through_origin}  # fmt: skip
+        protocol = {
+            "step": args.step,
+            "closure": args.closure_mm,
+            "max_strain": args.max_strain,
+            "fit_closure": args.fit_closure_mm,
+            "fit_max_strain": args.fit_max_strain,
+            "fit_through_origin": args.fit_through_origin,
+            "moving": args.moving,
+        }
+        protocol = {k: v for k, v in protocol.items() if v is not None}
         closures = Protocol((0.0,), **protocol).closures(spec.radius)
         jobs = args.jobs or min(os.cpu_count() or 1, 4)
         size = estimate(spec, model.mesh_options.order, args.mesh_size,

@@ -10,8 +10,9 @@ with r/t = 0, 0.5, 1, 2:
 - ``springs a=1``, ``a=0.33``, ``a=0``: the spring network with the paper's u_l on the
   uniform-wall geometry, N_r mesh realisations each (Figs. 5, 6; the paper's N_r = 6);
 - ``scaling``: the neo-Hookean model at r/t = 2 with t = 1, 1.5, 2, 2.5, 3, 4 mm and the
-  ratios R/t = H/t = 5 fixed, the mesh size scaled with t (Fig. 4B). t = 2 mm is the
-  r/t = 2 case of Fig. 4A; the others use every other pressure.
+  ratios R/t = H/t = 5 fixed, the mesh size scaled with t (Fig. 4B), closed to 10% of 2R
+  (the closure scales with the particle; 2 mm at t = 2 mm). t = 2 mm is the r/t = 2 case
+  of Fig. 4A; the others use every other pressure.
 
 Pressures 0 to 1 psi (6.89 kPa) in 0.1 psi steps, 1 mm mesh (the scaling cases 1 mm x t
 / 2 mm); ``quick`` uses 0, 0.5, 1 psi, a 2 mm continuum mesh, t = 1, 2, 4 mm for the
@@ -126,6 +127,10 @@ def type_i_paper(quick: bool = False, trials: int | None = None) -> list[PaperCa
             model,
             every_other,
             mesh_size=continuum_mesh * t / 2.0,
+            # a closure that scales with the particle (10% of 2R: 2 mm at t = 2 mm, the
+            # experiments' travel), so that k ~ size can show; a fixed 2 mm would be 20%
+            # of 2R at t = 1 mm and 5% at t = 4 mm
+            protocol=(("max_strain", 0.1),),
             label=f"scaling t={t:g}mm",
         )
         out.append(_tagged(case, "scaling", "neo-hookean", 2.0, t, 0))
