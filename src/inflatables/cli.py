@@ -13,6 +13,7 @@ import sys
 
 from . import __version__
 from .commands import analyze as analyze_command
+from .commands import calibrate as calibrate_command
 from .commands import material as material_command
 from .commands import reproduce as reproduce_command
 from .commands import simulate as simulate_command
@@ -24,6 +25,7 @@ COMMANDS = {
     "study": study_command,
     "reproduce": reproduce_command,
     "material": material_command,
+    "calibrate": calibrate_command,
 }
 
 

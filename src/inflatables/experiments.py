@@ -110,6 +110,42 @@ def load_k_vs_p(path: Path) -> Measured:
     return Measured(Path(path), psi_to_kpa(psi), table[:, 3], table[:, 4])
 
 
+def load_measured(path: Path) -> Measured:
+    """A measured k(p) curve: one of the authors' ``k_vs_P_*.txt`` files, or a CSV with a
+    header (``inflatables analyze``'s summary.csv): ``pressure_kPa`` (or
+    ``pressure_psi``), ``k_N_per_mm`` and optionally ``k_std_N_per_mm``."""
+    path = Path(path)
+    if not path.is_file():
+        raise DataError(f"{path}: file not found")
+    try:
+        first = path.read_text().lstrip().splitlines()[0] if path.stat().st_size else ""
+    except UnicodeDecodeError:
+        raise DataError(f"{path}: not a text file") from None
+    if "k_N_per_mm" not in first:
+        return load_k_vs_p(path)
+    import csv
+
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    if not rows:
+        raise DataError(f"{path}: no data rows")
+    names = set(rows[0])
+    unit = "kPa" if "pressure_kPa" in names else "psi" if "pressure_psi" in names else None
+    if unit is None:
+        raise DataError(f"{path}: needs a pressure_kPa or pressure_psi column")
+    try:
+        p = np.array([float(r[f"pressure_{unit}"]) for r in rows])
+        k = np.array([float(r["k_N_per_mm"]) for r in rows])
+        std = np.array([float(r.get("k_std_N_per_mm") or 0.0) for r in rows])
+    except (TypeError, ValueError):
+        raise DataError(f"{path}: non-numeric pressure, k or k_std value") from None
+    psi = p if unit == "psi" else p / psi_to_kpa(1.0)
+    _check_pressures(path, np.round(psi, 12))
+    if np.any(~(k > 0)):
+        raise DataError(f"{path}: stiffness k must be > 0 N/mm")
+    return Measured(path, psi_to_kpa(psi) if unit == "psi" else p, k, np.nan_to_num(std))
+
+
 def load_type_i(root: Path) -> dict[float, Measured]:
     """The four type I curves keyed by r/t, from the data repository at ``root``."""
     folder = Path(root) / TYPE_I_FOLDER

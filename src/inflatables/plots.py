@@ -128,3 +128,22 @@ def plot_material_fit(
         ax.set_title(title, fontsize=9)
     fig.savefig(path, dpi=150)
     plt.close(fig)
+
+
+def plot_calibration(curves: dict[str, np.ndarray], path: Path, title: str = "") -> None:
+    """Measured k(p) with its standard deviation, and the model before and after the fit."""
+    p = np.asarray(curves["pressure_kPa"])
+    fig, ax = plt.subplots(figsize=(5.5, 4.2), constrained_layout=True)
+    ax.errorbar(p, curves["k_measured_N_per_mm"], yerr=curves["k_std_N_per_mm"], fmt="o",
+                color="k", capsize=3, label="measured")  # fmt: skip
+    ax.plot(p, curves["k_initial_N_per_mm"], "--", color="0.5", label="model, start")
+    ax.plot(p, curves["k_fitted_N_per_mm"], "-", color="C3", label="model, fitted")
+    ax.set_xlabel("inflation pressure p (kPa)")
+    ax.set_ylabel("compressive stiffness k (N/mm)")
+    top = ax.secondary_xaxis("top", functions=(kpa_to_psi, psi_to_kpa))
+    top.set_xlabel("p (psi)")
+    ax.legend(fontsize=8)
+    if title:
+        ax.set_title(title, fontsize=9)
+    fig.savefig(path, dpi=150)
+    plt.close(fig)

@@ -92,3 +92,44 @@ def test_simulate_refuses_a_bad_material(tmp_path, capsys):
                  "--out", str(tmp_path / "x")]) == 2  # fmt: skip
     assert "give one" in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
+
+
+def test_calibrate_writes_the_contracted_files(tmp_path, capsys):
+    """`calibrate` on an analyze-style summary.csv: material.json, calibration.csv."""
+    data = tmp_path / "summary.csv"
+    data.write_text("pressure_kPa,k_N_per_mm,k_std_N_per_mm\n0,0.05,0.001\n1.724,0.047,0.001\n")
+    out = tmp_path / "cal"
+    code = main(["calibrate", "--particle", "I", "--r-over-t", "0", "--experiments", str(data),
+                 "--law", "neo-hookean", "--fit", "C10", "--mesh-size", "3", "--closure-mm",
+                 "0.7", "--jobs", "1", "--out", str(out)])  # fmt: skip
+    assert code == 0
+    printed = capsys.readouterr().out
+    assert "forward runs" in printed and "kPa" in printed
+    with open(out / "calibration.csv") as fh:
+        (row,) = list(csv.DictReader(fh))
+    assert row["parameter"] == "C10" and row["unit"] == "kPa" and float(row["value"]) > 0
+    entry = read_material(out / "material.json")
+    assert entry.material.law == "neo-hookean"
+    assert entry.material.constants[0] == pytest.approx(float(row["value"]) * 1e-3)
+    assert entry.uncertainty.standard_errors[0] == pytest.approx(
+        float(row["standard_error"]) * 1e-3)  # fmt: skip
+    for name in ("curves.csv", "calibration.png", "inputs.json"):
+        assert (out / name).exists()
+
+
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (["--fit", "C01"], "neither a constant"),
+        (["--fit", "C10", "--experiments", "missing.txt"], "file not found"),
+        (["--fit", "C10", "--law", "ogden"], "no preset"),
+    ],
+)
+def test_bad_calibrate_input_exits_2_and_writes_nothing(tmp_path, capsys, args, words):
+    data = tmp_path / "summary.csv"
+    data.write_text("pressure_kPa,k_N_per_mm\n0,0.05\n1.724,0.047\n")
+    out = tmp_path / "x"
+    code = main(["calibrate", "--experiments", str(data), *args, "--out", str(out)])
+    assert code == 2
+    assert words in capsys.readouterr().err
+    assert not out.exists()

@@ -90,6 +90,12 @@ SCOPED = {
 
 
 def add_args(p: argparse.ArgumentParser) -> None:
+    add_particle_args(p)
+    add_model_args(p)
+
+
+def add_particle_args(p: argparse.ArgumentParser) -> None:
+    """The particle's options (shared with ``calibrate``)."""
     g = p.add_argument_group("particle (lengths in mm)")
     g.add_argument("--particle", choices=["I", "II"], default="I",
                    help="I: hollow cylinder; II: disc with an annular cavity around a "
@@ -126,6 +132,10 @@ def add_args(p: argparse.ArgumentParser) -> None:
         default=None,
         help="thickness of the flat top and bottom walls in mm (default t)",
     )
+
+
+def add_model_args(p: argparse.ArgumentParser) -> None:
+    """The model's, the protocol's and the output's options."""
     g = p.add_argument_group("model")
     g.add_argument(
         "--model",

@@ -1,0 +1,224 @@
+"""Fit material constants (and geometry) to a particle's measured k(p): the inverse FE fit.
+
+The continuum model is run by the experiments' protocol at the measured pressures and its
+k(p) fitted to the measured k by least squares on k itself, weighted by the measured
+standard deviation (:mod:`inflatables.inverse`). --fit names the parameters: the law's
+constants (C10, C20, ... ; moduli in kPa on output) and the particle's geometry fields
+(cap_thickness, thickness, cavity_fillet_radius; mm). --experiments takes one of the
+authors' type I files (k_vs_P_*.txt: pressure in psi, k and its std in N/mm) or an
+`analyze` summary.csv. Writes DIR/material.json (a material file `simulate --material`
+takes, with the standard errors and correlations of its constants), DIR/calibration.csv
+(parameter, value, standard error, unit), DIR/curves.csv (measured, initial and fitted
+k per pressure) and DIR/calibration.png.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .. import __version__
+from ..experiments import DataError, load_measured
+from ..geometry import GeometryError
+from ..inverse import CalibrationError, Setup, Target, calibrate
+from ..io import write_table
+from ..laws import LAWS
+from ..material_files import (
+    MaterialFile,
+    MaterialFileError,
+    Uncertainty,
+    find_material,
+    write_material,
+)
+from ..output_folder import OutputError, OutputWriteError, reserve, write_marker
+from . import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK
+from .simulate import DEFAULT_PRESET, add_particle_args, number, particle_from_args, positive
+
+USAGE = "%(prog)s --experiments FILE --law LAW --fit NAMES --out DIR [particle options]"
+HELP = "fit material constants (and geometry) to a particle's measured k(p)"
+
+
+def add_args(p: argparse.ArgumentParser) -> None:
+    add_particle_args(p)
+    g = p.add_argument_group("calibration")
+    g.add_argument(
+        "--experiments",
+        required=True,
+        metavar="FILE",
+        help="measured k(p): an authors' k_vs_P_*.txt file or an analyze summary.csv",
+    )
+    g.add_argument("--law", choices=list(LAWS), default="yeoh", help="the law (default yeoh)")
+    g.add_argument(
+        "--fit",
+        required=True,
+        metavar="NAMES",
+        help="parameters to fit, comma separated, e.g. C10,C20 or C10,cap_thickness",
+    )
+    g.add_argument("--material", default=None, metavar="PRESET|FILE",
+                   help="starting constants (default: the law's preset; required for "
+                   "mooney-rivlin and ogden)")  # fmt: skip
+    g.add_argument("--kappa-ratio", type=positive(), default=None,
+                   help="bulk / shear modulus (default: the material's, 1000)")  # fmt: skip
+    g.add_argument("--friction", type=number(low=0.0, infinite=True), default=0.15,
+                   help="flat plates: friction mu (default 0.15)")  # fmt: skip
+    g.add_argument("--mesh-size", type=positive("mm"), default=2.0,
+                   help="edge length in mm (default 2: a forward run in about 30 s)")  # fmt: skip
+    g.add_argument("--seed", type=number(low=0, integer=True), default=0, help="mesh seed")
+    g.add_argument("--closure-mm", type=positive("mm"), default=None,
+                   help="total plate closure in mm (default 2, the experiments')")  # fmt: skip
+    g.add_argument(
+        "--relative-sigma",
+        type=number(low=0.0, high=1.0, low_open=True, high_open=True),
+        default=0.02,
+        help="sigma / k where the data give no standard deviation (default 0.02)",
+    )
+    g.add_argument("--max-runs", type=number(low=2, integer=True), default=60,
+                   help="forward runs before giving up (default 60)")  # fmt: skip
+    g.add_argument("--jobs", type=number(low=1, integer=True), default=2,
+                   help="processes for the forward runs (default 2)")  # fmt: skip
+    g.add_argument("--out", required=True, help="output folder")
+    g.add_argument("--quiet", action="store_true", help="no progress or table")
+
+
+def _shown(value: float, unit: str) -> tuple[float, str]:
+    return (value * 1e3, "kPa") if unit == "MPa" else (value, unit)
+
+
+def run(args: argparse.Namespace) -> int:
+    start = time.perf_counter()
+
+    def fail(message: str, code: int) -> int:
+        print(f"inflatables calibrate: error: {message}", file=sys.stderr)
+        return code
+
+    try:
+        particle = particle_from_args(args)
+        measured = load_measured(Path(args.experiments))
+        preset = args.material or DEFAULT_PRESET.get(args.law)
+        if preset is None:
+            raise ValueError(f"--law {args.law}: no preset; give the starting --material FILE")
+        try:
+            start_material = find_material(preset).material
+        except MaterialFileError as exc:
+            raise ValueError(f"--material {preset}: {exc}") from None
+        if start_material.law != args.law:
+            raise ValueError(f"--material {preset} is a {start_material.law} law, not {args.law}")
+        fit = tuple(n.strip() for n in args.fit.split(",") if n.strip())
+        protocol = () if args.closure_mm is None else (("closure", args.closure_mm),)
+        setup = Setup(args.law, tuple(start_material.constants),
+                      kappa_ratio=args.kappa_ratio or start_material.kappa_ratio,
+                      friction=args.friction, mesh_size=args.mesh_size, seed=args.seed,
+                      protocol=protocol)  # fmt: skip
+        target = Target(particle, measured.pressure_kpa, measured.k, measured.k_std,
+                        label=Path(args.experiments).name)  # fmt: skip
+        from ..inverse import parameter_kinds
+
+        parameter_kinds(args.law, len(setup.constants), fit, particle)
+        reservation = reserve(args.out)
+    except (GeometryError, DataError, ValueError, OutputError) as exc:
+        return fail(f"{exc}; nothing was written", EXIT_BAD_INPUT)
+    progress = None if args.quiet else (lambda line: print(line, file=sys.stderr, flush=True))
+    with reservation:
+        try:
+            result = calibrate([target], setup, fit, args.relative_sigma, args.jobs,
+                               args.max_runs, progress=progress)  # fmt: skip
+        except ValueError as exc:
+            return fail(f"{exc}; nothing was written", EXIT_BAD_INPUT)
+        except CalibrationError as exc:
+            return fail(f"{exc}; nothing was written", EXIT_FAILED)
+        names = list(result.names)
+        shown = [_shown(v, u) for v, u in zip(result.values, result.units, strict=True)]
+        errors = [_shown(s, u)[0] for s, u in zip(result.standard_errors, result.units,
+                                                  strict=True)]  # fmt: skip
+        table = {"parameter": names, "value": [v for v, _ in shown], "standard_error": errors,
+                 "unit": [u for _, u in shown],
+                 "initial": [_shown(v, u)[0] for v, u in zip(result.initial, result.units,
+                                                             strict=True)]}  # fmt: skip
+        curves = {"pressure_kPa": measured.pressure_kpa, "k_measured_N_per_mm": measured.k,
+                  "k_std_N_per_mm": measured.k_std, "k_initial_N_per_mm": result.k_initial[0],
+                  "k_fitted_N_per_mm": result.k_fitted[0]}  # fmt: skip
+        entry = MaterialFile(
+            Path(args.out).resolve().name,
+            result.material,
+            _material_uncertainty(result, setup),
+            fit=_report(result, args),
+        )
+
+        def write(tmp: Path) -> None:
+            from ..plots import plot_calibration
+
+            write_material(tmp / "material.json", entry)
+            write_table(tmp / "calibration.csv", table)
+            write_table(tmp / "curves.csv", curves)
+            plot_calibration(curves, tmp / "calibration.png",
+                             title=f"{args.law} fit of {', '.join(names)} to "
+                             f"{Path(args.experiments).name}")  # fmt: skip
+            write_marker(
+                tmp,
+                {
+                    "tool": "inflatables",
+                    "version": __version__,
+                    "command": "calibrate",
+                    "experiments": str(args.experiments),
+                    "particle": particle.describe(),
+                    "law": args.law,
+                    "fit": names,
+                    "mesh_size_mm": args.mesh_size,
+                    "friction": args.friction,
+                    "runs": result.runs,
+                    "wall_time_s": time.perf_counter() - start,
+                },
+            )
+
+        try:
+            out = reservation.publish(write)
+        except OutputWriteError as exc:
+            return fail(str(exc), EXIT_FAILED)
+    if not args.quiet:
+        print(f"{args.law} calibration on {Path(args.experiments).name}: {result.runs} forward "
+              f"runs, {result.wall_time:.0f} s; s = {result.residual_std:.3g} (RMS residual "
+              "in measurement standard deviations)")  # fmt: skip
+        print(f"  {'parameter':<16} {'value':>11} {'std. error':>11}  unit")
+        for i, n in enumerate(names):
+            print(f"  {n:<16} {shown[i][0]:11.5g} {errors[i]:11.3g}  {shown[i][1]}")
+        if len(names) > 1:
+            print("  correlation: " + np.array2string(result.correlation, precision=3))
+        print(f"  {'p (kPa)':>8} {'k meas':>9} {'k fit':>9}  (N/mm)")
+        for p, km, kf in zip(measured.pressure_kpa, measured.k, result.k_fitted[0], strict=True):
+            print(f"  {p:8.3f} {km:9.4f} {kf:9.4f}")
+        print(f"wrote {out}/ (material.json, calibration.csv, curves.csv, calibration.png, "
+              "inputs.json)")  # fmt: skip
+    return EXIT_OK
+
+
+def _material_uncertainty(result, setup: Setup) -> Uncertainty:
+    """Standard errors and correlations of the law's constants (0 for those not fitted)."""
+    from ..laws import get_law
+
+    cnames = get_law(setup.law).constant_names(len(setup.constants))
+    index = {n: i for i, n in enumerate(result.names)}
+    se = [result.standard_errors[index[n]] if n in index else 0.0 for n in cnames]
+    corr = np.eye(len(cnames))
+    for a, na in enumerate(cnames):
+        for b, nb in enumerate(cnames):
+            if na in index and nb in index:
+                corr[a, b] = float(np.nan_to_num(result.correlation[index[na], index[nb]]))
+    return Uncertainty(tuple(map(float, se)), tuple(map(tuple, corr)),
+                       note="standard errors and correlations of an inverse FE fit to measured "
+                       "k(p) (cov = s^2 (J^T J)^-1); constants not fitted have 0")  # fmt: skip
+
+
+def _report(result, args) -> dict:
+    return {"method": "inverse FE fit to k(p)", "experiments": str(args.experiments),
+            "fitted": list(result.names),
+            "values": {n: _shown(v, u)[0] for n, v, u in zip(result.names, result.values,
+                                                             result.units, strict=True)},
+            "units": {n: _shown(0.0, u)[1] for n, u in zip(result.names, result.units,
+                                                          strict=True)},
+            "residual_std_in_sigma": result.residual_std, "forward_runs": result.runs,
+            "wall_time_s": result.wall_time, "mesh_size_mm": args.mesh_size,
+            "message": result.message}  # fmt: skip

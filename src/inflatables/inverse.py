@@ -1,0 +1,317 @@
+"""Inverse finite-element fit: material constants (and geometry) from measured k(p).
+
+A :class:`Target` is one measured particle: its geometry, the pressures (kPa) and the
+measured k (N/mm) with their standard deviations. :func:`calibrate` fits the named
+parameters so that the continuum model's k(p), run by the paper's protocol at the
+measured pressures, meets the measured k of every target in the least-squares sense:
+
+    min sum_i ((k_model(p_i) - k_i) / sigma_i)^2,
+
+on k itself (not only k/k0), with sigma_i the measured standard deviation (or
+``relative_sigma`` x k_i where none is given). The parameters may be the law's constants
+(``C10``, ``C20``, ``mu_1``, ...) and the particle's geometry fields (``cap_thickness``,
+``thickness``, ``cavity_fillet_radius``...; lengths in mm); each target's mesh is made
+once per geometry (same seed), so a material-only fit moves no node.
+
+The solver is scipy's trust-region least squares with a forward-difference Jacobian whose
+columns are separate forward runs, run in parallel (``jobs`` processes, forked): an
+iteration costs one run per target for the residual and one per target and parameter for
+the Jacobian. Steps are relative: 1e-3 for material constants (k is converged to far
+better than that), 2e-2 for geometry (the mesh is remade, which adds noise of order 1e-3
+to k). Standard errors and correlations come from that Jacobian at the optimum:
+cov = s^2 (J^T J)^-1 with s^2 = sum r^2 / (n - p) (s near 1 means the residual is the
+measurement scatter; above it, model error). A forward run that cannot produce k (a
+pressure the particle cannot hold at the trial constants) stops the fit with its reason.
+"""
+
+from __future__ import annotations
+
+import math
+import multiprocessing
+import time
+from collections.abc import Callable
+from concurrent.futures import Executor, ProcessPoolExecutor
+from dataclasses import dataclass, fields, replace
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from .geometry import TypeI, TypeII
+from .laws import get_law
+from .materials import Material
+from .models.contact import FlatContact
+from .models.continuum import ContinuumModel
+from .protocol import Protocol, _worker_init, run_curve
+from .solvers import SolverOptions
+from .units import kpa_to_mpa
+
+
+class CalibrationError(RuntimeError):
+    """A calibration that cannot go on (a forward run without a result)."""
+
+
+@dataclass(frozen=True, eq=False)
+class Target:
+    """One measured particle: geometry, pressures (kPa), k and its std (N/mm)."""
+
+    particle: TypeI | TypeII
+    pressures_kpa: np.ndarray
+    k: np.ndarray
+    k_std: np.ndarray
+    label: str = ""
+
+
+@dataclass(frozen=True)
+class Setup:
+    """What every forward run shares: the law and its starting constants (MPa / -), the
+    model and protocol options, the mesh."""
+
+    law: str
+    constants: tuple[float, ...]
+    kappa_ratio: float = 1000.0
+    friction: float = 0.15
+    mesh_size: float = 2.0
+    seed: int = 0
+    protocol: tuple[tuple[str, object], ...] = ()
+    force_tol: float | None = None
+
+    def model(self, constants: tuple[float, ...]) -> ContinuumModel:
+        material = Material(self.law, constants, kappa_ratio=self.kappa_ratio,
+                            source="inflatables calibrate")  # fmt: skip
+        return ContinuumModel(material=material, contact=FlatContact(friction=self.friction))
+
+
+@dataclass(frozen=True, eq=False)
+class Calibration:
+    """The fitted parameters (MPa for moduli, mm for lengths, - otherwise) and what the fit
+    reports."""
+
+    names: tuple[str, ...]
+    units: tuple[str, ...]
+    initial: tuple[float, ...]
+    values: tuple[float, ...]
+    standard_errors: tuple[float, ...]
+    correlation: np.ndarray
+    material: Material
+    particles: tuple[TypeI | TypeII, ...]
+    k_initial: tuple[np.ndarray, ...]
+    k_fitted: tuple[np.ndarray, ...]
+    residual_std: float  # s (in units of sigma)
+    runs: int
+    iterations: int
+    wall_time: float
+    message: str
+
+    def covariance(self) -> np.ndarray:
+        se = np.asarray(self.standard_errors)
+        return self.correlation * np.outer(se, se)
+
+
+def parameter_kinds(law: str, count: int, names: tuple[str, ...], particle: TypeI | TypeII):
+    """Each name's kind (``"material"`` or ``"geometry"``) and unit; ValueError naming
+    the allowed names otherwise."""
+    definition = get_law(law)
+    constants = definition.constant_names(count)
+    units = definition.constant_units(count)
+    geometry = [f.name for f in fields(particle) if f.type in ("float", "float | None")]
+    out = []
+    for n in names:
+        if n in constants:
+            out.append(("material", units[constants.index(n)]))
+        elif n in geometry:
+            out.append(("geometry", "mm"))
+        else:
+            raise ValueError(
+                f"fit: {n!r} is neither a constant of the {law} law ({', '.join(constants)}) "
+                f"nor a geometry parameter ({', '.join(geometry)})"
+            )
+    if len(set(names)) != len(names) or not names:
+        raise ValueError(f"fit: {', '.join(names)!r}: name each parameter once")
+    return out
+
+
+def _apply(setup: Setup, names, kinds, values, particle):
+    constants = list(setup.constants)
+    cnames = get_law(setup.law).constant_names(len(constants))
+    geometry = {}
+    for n, (kind, _), v in zip(names, kinds, values, strict=True):
+        if kind == "material":
+            constants[cnames.index(n)] = float(v)
+        else:
+            geometry[n] = float(v)
+    return tuple(constants), (replace(particle, **geometry) if geometry else particle)
+
+
+def forward(setup: Setup, constants: tuple[float, ...], target: Target) -> np.ndarray:
+    """k (N/mm) of the continuum model at the target's pressures (one forward run, one
+    process); CalibrationError if the run gives no result."""
+    from .meshing import MeshingError
+    from .protocol import PressureLimitError
+    from .solvers import ConvergenceError
+
+    model = setup.model(constants)
+    p = np.asarray(kpa_to_mpa(target.pressures_kpa), dtype=float)
+    protocol = Protocol(tuple(map(float, p)), **dict(setup.protocol))  # type: ignore[arg-type]
+    try:
+        mesh = _mesh(target.particle, setup.mesh_size, setup.seed, model)
+        curve = run_curve(target.particle, model, mesh, protocol,
+                          SolverOptions(force_tol=setup.force_tol), jobs=1)  # fmt: skip
+    except (PressureLimitError, ConvergenceError, MeshingError) as exc:
+        shown = ", ".join(f"{c:.6g}" for c in constants)
+        raise CalibrationError(
+            f"{target.label or 'target'}: the forward run at constants ({shown}) MPa and "
+            f"{target.particle.describe()} gave no result: {exc}"
+        ) from None
+    return np.asarray(curve.stiffness, dtype=float)
+
+
+_MESHES: dict = {}
+
+
+def _mesh(particle, mesh_size, seed, model):
+    from .meshing import mesh_particle
+
+    key = (repr(particle), mesh_size, seed, tuple(model.mesh_options))
+    if key not in _MESHES:
+        if len(_MESHES) > 16:
+            _MESHES.clear()
+        _MESHES[key] = mesh_particle(particle, mesh_size, seed, *model.mesh_options)
+    return _MESHES[key]
+
+
+def _run(task):
+    setup, constants, target = task
+    return forward(setup, constants, target)
+
+
+def calibrate(
+    targets: list[Target],
+    setup: Setup,
+    fit: tuple[str, ...],
+    relative_sigma: float = 0.02,
+    jobs: int = 2,
+    max_runs: int = 60,
+    tolerance: float = 1e-4,
+    executor: Executor | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> Calibration:
+    """Fit the parameters ``fit`` to the targets (see the module docstring).
+
+    relative_sigma : sigma_i / k_i where a target gives no standard deviation.
+    jobs : processes for the forward runs (ignored with ``executor``).
+    max_runs : forward runs (all targets together) before the fit gives up.
+    tolerance : relative change of the parameters and of the cost that ends the fit.
+    """
+    start = time.perf_counter()
+    if not targets:
+        raise ValueError("targets: no measured particle given")
+    if not (0 < relative_sigma < 1):
+        raise ValueError(f"relative_sigma = {relative_sigma!r}: allowed range (0, 1)")
+    kinds = [parameter_kinds(setup.law, len(setup.constants), fit, t.particle) for t in targets]
+    kinds0 = kinds[0]
+    names = tuple(fit)
+    units = tuple(u for _, u in kinds0)
+    cnames = get_law(setup.law).constant_names(len(setup.constants))
+    initial = []
+    for n, (kind, _) in zip(names, kinds0, strict=True):
+        if kind == "material":
+            initial.append(setup.constants[cnames.index(n)])
+        else:
+            v = getattr(targets[0].particle, n)
+            initial.append(float(v if v is not None else targets[0].particle.thickness))
+    x0 = np.array(initial, dtype=float)
+    scale = np.array([abs(v) if v != 0 else (1e-3 if k == "material" else 1.0)
+                      for v, (k, _) in zip(x0, kinds0, strict=True)])  # fmt: skip
+    steps = np.array([1e-3 if k == "material" else 2e-2 for k, _ in kinds0]) * scale
+    k_meas = np.concatenate([t.k for t in targets])
+    sigma = np.concatenate([
+        np.where(t.k_std > 0, t.k_std, relative_sigma * t.k) for t in targets
+    ])  # fmt: skip
+    n_points = k_meas.size
+    if n_points <= len(names):
+        raise ValueError(f"{n_points} measured k for {len(names)} parameters: need more points")
+    for t in targets:  # meshed here once, so that forked workers inherit the meshes
+        _mesh(t.particle, setup.mesh_size, setup.seed, setup.model(setup.constants))
+    own = executor is None and jobs > 1
+    if own:
+        ctx = multiprocessing.get_context("fork")
+        executor = ProcessPoolExecutor(jobs, mp_context=ctx, initializer=_worker_init)
+    cache: dict[bytes, np.ndarray] = {}
+    runs = 0
+
+    def tasks_for(x: np.ndarray):
+        out = []
+        for t, kd in zip(targets, kinds, strict=True):
+            constants, particle = _apply(setup, names, kd, x, t.particle)
+            out.append((setup, constants, replace(t, particle=particle)))
+        return out
+
+    def evaluate(points: list[np.ndarray]) -> list[np.ndarray]:
+        nonlocal runs
+        todo = [x for x in points if x.tobytes() not in cache]
+        tasks = [task for x in todo for task in tasks_for(x)]
+        if tasks:
+            results = (list(executor.map(_run, tasks)) if executor is not None
+                       else [_run(t) for t in tasks])  # fmt: skip
+            runs += len(tasks)
+            for i, x in enumerate(todo):
+                chunk = results[i * len(targets) : (i + 1) * len(targets)]
+                cache[x.tobytes()] = np.concatenate(chunk)
+        return [cache[x.tobytes()] for x in points]
+
+    def residuals(x: np.ndarray) -> np.ndarray:
+        if runs >= max_runs:
+            raise CalibrationError(f"no convergence within max_runs = {max_runs} forward runs")
+        (k,) = evaluate([np.asarray(x, dtype=float)])
+        r = (k - k_meas) / sigma
+        if progress is not None:
+            shown = ", ".join(f"{n} = {_shown(v, u)}" for n, v, u in zip(names, x, units,
+                                                                        strict=True))  # fmt: skip
+            progress(f"run {runs}: {shown}: RMS (k - k_meas) / sigma = "
+                     f"{math.sqrt(float(r @ r) / r.size):.4g}")  # fmt: skip
+        return r
+
+    def jacobian(x: np.ndarray) -> np.ndarray:
+        x = np.asarray(x, dtype=float)
+        shifted = [x + np.eye(len(x))[j] * steps[j] for j in range(len(x))]
+        base, *ks = evaluate([x, *shifted])
+        return np.column_stack([(kj - base) / (steps[j] * sigma) for j, kj in enumerate(ks)])
+
+    lower = np.array([1e-9 if (k == "material" and u == "MPa" and n in ("C10", "mu_1"))
+                      else (1e-3 if k == "geometry" else -np.inf)
+                      for n, (k, u) in zip(names, kinds0, strict=True)])  # fmt: skip
+    try:
+        res = least_squares(residuals, x0, jac=jacobian, method="trf", x_scale=scale,
+                            bounds=(lower, np.full(len(x0), np.inf)), xtol=tolerance,
+                            ftol=tolerance, gtol=1e-10, max_nfev=max_runs)  # fmt: skip
+        jac = jacobian(res.x)  # evaluated already where the fit ended (cached)
+        k_fit, k_start = evaluate([res.x, x0])
+    finally:
+        if own and executor is not None:
+            executor.shutdown()
+    r = (k_fit - k_meas) / sigma
+    dof = n_points - len(names)
+    s2 = float(r @ r) / dof
+    try:
+        cov = s2 * np.linalg.inv(jac.T @ jac)
+    except np.linalg.LinAlgError:
+        cov = np.full((len(names), len(names)), np.inf)
+    se = np.sqrt(np.abs(np.diag(cov)))
+    with np.errstate(all="ignore"):
+        corr = cov / np.outer(se, se)
+    constants, _ = _apply(setup, names, kinds0, res.x, targets[0].particle)
+    particles = tuple(_apply(setup, names, kd, res.x, t.particle)[1]
+                      for t, kd in zip(targets, kinds, strict=True))  # fmt: skip
+    split = np.cumsum([t.k.size for t in targets])[:-1]
+    return Calibration(
+        names=names, units=units, initial=tuple(map(float, x0)), values=tuple(map(float, res.x)),
+        standard_errors=tuple(map(float, se)), correlation=corr,
+        material=setup.model(constants).material, particles=particles,
+        k_initial=tuple(np.split(k_start, split)), k_fitted=tuple(np.split(k_fit, split)),
+        residual_std=math.sqrt(s2), runs=runs, iterations=int(res.nfev),
+        wall_time=time.perf_counter() - start, message=str(res.message),
+    )  # fmt: skip
+
+
+def _shown(value: float, unit: str) -> str:
+    return f"{value * 1e3:.5g} kPa" if unit == "MPa" else f"{value:.5g} {unit}"

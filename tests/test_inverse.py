@@ -1,0 +1,40 @@
+"""The inverse FE fit recovers the constants that made its data."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from inflatables.geometry import TypeI
+from inflatables.inverse import Setup, Target, calibrate, forward, parameter_kinds
+
+PARTICLE = TypeI.from_ratios(r_over_t=0.0)
+#: Small and quick: a 3 mm mesh, a 0.7 mm closure (two steps), two pressures.
+SETUP = Setup("neo-hookean", (0.030,), mesh_size=3.0, protocol=(("closure", 0.7),))
+PRESSURES = np.array([0.0, 1.724])  # kPa (0, 0.25 psi)
+
+
+def test_k0_scales_with_the_modulus_and_the_fit_finds_it():
+    """Synthetic data from C10 = 36 kPa; the fit starts from 30 kPa and must return 36 kPa
+    within its (tiny) standard error. At p = 0 k is proportional to the modulus exactly."""
+    truth = forward(SETUP, (0.036,), Target(PARTICLE, PRESSURES, np.ones(2), np.zeros(2)))
+    start = forward(SETUP, (0.030,), Target(PARTICLE, PRESSURES, np.ones(2), np.zeros(2)))
+    assert truth[0] / start[0] == pytest.approx(1.2, rel=1e-6)
+    target = Target(PARTICLE, PRESSURES, truth, 0.01 * truth, label="synthetic")
+    result = calibrate([target], SETUP, ("C10",), jobs=1, max_runs=20)
+    assert result.values[0] == pytest.approx(0.036, rel=1e-4)
+    assert result.standard_errors[0] < 1e-4 * 0.036
+    assert np.allclose(result.k_fitted[0], truth, rtol=1e-4)
+    assert result.material.constants[0] == pytest.approx(0.036, rel=1e-4)
+    assert 2 <= result.runs <= 20
+
+
+def test_parameters_are_named_and_checked():
+    assert parameter_kinds("yeoh", 3, ("C10", "cap_thickness"), PARTICLE) == [
+        ("material", "MPa"), ("geometry", "mm")
+    ]  # fmt: skip
+    with pytest.raises(ValueError, match="neither a constant"):
+        parameter_kinds("yeoh", 3, ("C01",), PARTICLE)
+    with pytest.raises(ValueError, match="need more points"):
+        calibrate([Target(PARTICLE, np.array([0.0]), np.array([0.1]), np.array([0.0]))],
+                  SETUP, ("C10",), jobs=1)  # fmt: skip
