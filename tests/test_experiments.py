@@ -104,3 +104,19 @@ def test_experiments_have_the_same_sign_of_dk_dp(r_over_t, fillet, sign):
     assert psi[0] == 0 and np.isclose(psi[-1], 1.0)
     at = int(np.argmin(np.abs(psi - 0.4)))
     assert sign * (k[at] / k[0] - 1) > 0.02
+
+
+def test_measured_curves_load_from_an_analyze_summary(tmp_path):
+    from inflatables.experiments import load_measured
+
+    f = tmp_path / "summary.csv"
+    f.write_text("pressure_psi,k_N_per_mm,k_std_N_per_mm\n0,0.14,0.002\n0.5,0.12,0.002\n")
+    m = load_measured(f)
+    assert np.allclose(m.pressure_kpa, [0.0, 3.4473786465841805])
+    assert np.allclose(m.k, [0.14, 0.12]) and np.allclose(m.k_std, 0.002)
+    f.write_text("p,k_N_per_mm\n0,0.14\n")
+    with pytest.raises(DataError, match="pressure_kPa or pressure_psi"):
+        load_measured(f)
+    f.write_text("pressure_kPa,k_N_per_mm\n1,0.14\n2,0.1\n")
+    with pytest.raises(DataError, match="first pressure must be 0"):
+        load_measured(f)

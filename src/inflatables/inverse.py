@@ -130,7 +130,9 @@ def parameter_kinds(law: str, count: int, names: tuple[str, ...], particle: Type
     return out
 
 
-def _apply(setup: Setup, names, kinds, values, particle):
+def apply_parameters(setup: Setup, names, kinds, values, particle):
+    """The law's constants and the particle with the parameters ``names`` set to
+    ``values`` (``kinds`` from :func:`parameter_kinds`)."""
     constants = list(setup.constants)
     cnames = get_law(setup.law).constant_names(len(constants))
     geometry = {}
@@ -179,7 +181,8 @@ def _mesh(particle, mesh_size, seed, model):
     return _MESHES[key]
 
 
-def _run(task):
+def run_forward(task):
+    """:func:`forward` of a (setup, constants, target) task (for executors)."""
     setup, constants, target = task
     return forward(setup, constants, target)
 
@@ -242,7 +245,7 @@ def calibrate(
     def tasks_for(x: np.ndarray):
         out = []
         for t, kd in zip(targets, kinds, strict=True):
-            constants, particle = _apply(setup, names, kd, x, t.particle)
+            constants, particle = apply_parameters(setup, names, kd, x, t.particle)
             out.append((setup, constants, replace(t, particle=particle)))
         return out
 
@@ -251,8 +254,8 @@ def calibrate(
         todo = [x for x in points if x.tobytes() not in cache]
         tasks = [task for x in todo for task in tasks_for(x)]
         if tasks:
-            results = (list(executor.map(_run, tasks)) if executor is not None
-                       else [_run(t) for t in tasks])  # fmt: skip
+            results = (list(executor.map(run_forward, tasks)) if executor is not None
+                       else [run_forward(t) for t in tasks])  # fmt: skip
             runs += len(tasks)
             for i, x in enumerate(todo):
                 chunk = results[i * len(targets) : (i + 1) * len(targets)]
@@ -299,8 +302,8 @@ def calibrate(
     se = np.sqrt(np.abs(np.diag(cov)))
     with np.errstate(all="ignore"):
         corr = cov / np.outer(se, se)
-    constants, _ = _apply(setup, names, kinds0, res.x, targets[0].particle)
-    particles = tuple(_apply(setup, names, kd, res.x, t.particle)[1]
+    constants, _ = apply_parameters(setup, names, kinds0, res.x, targets[0].particle)
+    particles = tuple(apply_parameters(setup, names, kd, res.x, t.particle)[1]
                       for t, kd in zip(targets, kinds, strict=True))  # fmt: skip
     split = np.cumsum([t.k.size for t in targets])[:-1]
     return Calibration(

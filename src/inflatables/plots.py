@@ -147,3 +147,25 @@ def plot_calibration(curves: dict[str, np.ndarray], path: Path, title: str = "")
         ax.set_title(title, fontsize=9)
     fig.savefig(path, dpi=150)
     plt.close(fig)
+
+
+def plot_band(band, path: Path, title: str = "") -> None:
+    """k(p) and R(p) with the material's band (shaded), pressures in kPa (psi on top)."""
+    p = np.asarray(band.pressure_kpa)
+    fig, (ax, ax_r) = plt.subplots(1, 2, figsize=(9, 3.8), constrained_layout=True)
+    label = "+-1 std. (material)" if band.kind == "standard error" else "range (material)"
+    for a, mid, lo, hi, name, color in (
+        (ax, band.k, band.k_low, band.k_high, "compressive stiffness k (N/mm)", "C0"),
+        (ax_r, band.radius, band.radius_low, band.radius_high, "radius R (mm)", "C1"),
+    ):
+        a.fill_between(p, lo, hi, color=color, alpha=0.25, lw=0, label=label)
+        a.plot(p, mid, "o-", color=color, ms=4, label="nominal")
+        a.set_xlabel("inflation pressure p (kPa)")
+        a.set_ylabel(name)
+        top = a.secondary_xaxis("top", functions=(kpa_to_psi, psi_to_kpa))
+        top.set_xlabel("p (psi)")
+        a.legend(fontsize=8)
+    if title:
+        fig.suptitle(title, fontsize=9)
+    fig.savefig(path, dpi=150)
+    plt.close(fig)

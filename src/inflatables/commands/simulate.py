@@ -13,6 +13,7 @@ import math
 import os
 import sys
 from dataclasses import replace
+from pathlib import Path
 
 from ..estimates import check, estimate
 from ..geometry import GeometryError, TypeI, TypeII
@@ -84,6 +85,7 @@ SCOPED = {
     "constants": ("continuum", f"the continuum models (--model {', '.join(LAWS)})"),
     "kappa_ratio": ("continuum", f"the continuum models (--model {', '.join(LAWS)})"),
     "symmetry": ("continuum", f"the continuum models (--model {', '.join(LAWS)})"),
+    "uncertainty": ("continuum", f"the continuum models (--model {', '.join(LAWS)})"),
     "friction": ("flat", "flat plates (--contact flat; the continuum's default)"),
     "contact_stiffness": ("flat", "flat plates (--contact flat; the continuum's default)"),
 }
@@ -301,6 +303,10 @@ def add_model_args(p: argparse.ArgumentParser) -> None:
     g.add_argument("--out", required=True, help="output folder (a re-run replaces the files "
                    "of the previous run and keeps the others)")  # fmt: skip
     g.add_argument("--no-vtu", action="store_true", help="skip the ParaView files")
+    g.add_argument("--uncertainty", action="store_true", default=None,
+                   help="continuum: also run the material's uncertainty into k(p) and R(p) "
+                   "(first order through a fitted material's covariance, or the range of a "
+                   "preset's band): uncertainty.csv and k_band.png")  # fmt: skip
     g.add_argument("--quiet", action="store_true", help="no progress bar, estimate or table")
 
 
@@ -465,6 +471,17 @@ def _fail(message: str, code: int) -> int:
     return code
 
 
+def material_uncertainty(args: argparse.Namespace):
+    """The uncertainty of the material ``--material`` (or the law's preset) names."""
+    if args.constants is not None:
+        raise ValueError("--uncertainty: constants typed with --constants carry no "
+                         "uncertainty; give a material file (material fit, calibrate)")  # fmt: skip
+    preset = args.material or DEFAULT_PRESET.get(args.model)
+    if preset is None:
+        raise ValueError(f"--uncertainty: --model {args.model} has no preset; give --material")
+    return find_material(preset).uncertainty
+
+
 def resolve_model(args: argparse.Namespace) -> None:
     """``--model`` left out: the law of ``--material`` if given, else springs."""
     if args.model is not None:
@@ -486,6 +503,7 @@ def run(args: argparse.Namespace) -> int:
         contact = args.contact or ("rough" if springs else "flat")
         refuse_inapplicable(args, {spec.kind, "springs" if springs else "continuum", contact})
         model = model_from_args(args)
+        uncertainty = material_uncertainty(args) if args.uncertainty else None
         pressures = pressures_mpa(args.pressures)
         solver = SolverOptions(method=args.solver, force_tol=args.force_tol)
         protocol = {
@@ -519,10 +537,31 @@ def run(args: argparse.Namespace) -> int:
             return _fail(str(exc), EXIT_BAD_INPUT)
         except (PressureLimitError, ConvergenceError, MeshingError) as exc:
             return _fail(f"{exc}; no results were written", EXIT_FAILED)
+        band = None
+        if args.uncertainty:
+            from ..propagation import material_band
+
+            assert uncertainty is not None
+            try:
+                band = material_band(result, uncertainty, jobs=args.jobs)
+            except ValueError as exc:
+                return _fail(f"--uncertainty: {exc}; no results were written", EXIT_BAD_INPUT)
+            except (PressureLimitError, ConvergenceError) as exc:
+                return _fail(f"--uncertainty: a run within the material's band gave no "
+                             f"result: {exc}; no results were written", EXIT_FAILED)  # fmt: skip
         from ..io import write_result_files
 
+        def write(folder: Path) -> None:
+            if band is not None:
+                from ..io import write_table
+                from ..plots import plot_band
+
+                write_table(folder / "uncertainty.csv", band.table())
+                plot_band(band, folder / "k_band.png", title=f"{model.label()}: {band.note}")
+            write_result_files(result, folder, not args.no_vtu)
+
         try:
-            out = reservation.publish(lambda f: write_result_files(result, f, not args.no_vtu))
+            out = reservation.publish(write)
         except OutputWriteError as exc:
             return _fail(str(exc), EXIT_FAILED)
     if not args.quiet:
@@ -531,7 +570,13 @@ def run(args: argparse.Namespace) -> int:
         kept = (
             f"; your files {', '.join(reservation.kept)} were renamed" if reservation.kept else ""
         )
+        if band is not None:
+            print(f"material band ({band.note}; {band.runs} more runs):")
+            for p, k, lo, hi in zip(band.pressure_kpa, band.k, band.k_low, band.k_high,
+                                    strict=True):  # fmt: skip
+                print(f"  {p:8.3f} kPa  k = {k:.4f} N/mm  [{lo:.4f}, {hi:.4f}] N/mm")
+        extra = ", uncertainty.csv, k_band.png" if band is not None else ""
         print(f"wrote {out}/ (results.csv, force_displacement.csv, inputs.json, "
-              f"k_over_k0.png{sections}{', vtu/' if not args.no_vtu else ''}) in "
+              f"k_over_k0.png{sections}{extra}{', vtu/' if not args.no_vtu else ''}) in "
               f"{result.wall_time:.1f} s{kept or ''}")  # fmt: skip
     return EXIT_OK
