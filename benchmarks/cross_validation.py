@@ -8,9 +8,14 @@ fitted parameters (geometry parameters, such as cap_thickness, are taken as a pr
 the fabrication, the same for every particle). Prints, per fitted-on and predicted r/t,
 RMS(k/k0), the RMS relative error of k and the k0 ratio (docs/errata.md, 4), and the wall
 time and forward runs of each calibration; ``--save F`` writes it all as JSON.
+``--figure F.png`` also runs the sensitivities of the predicted particles (one more run per
+parameter and particle) and draws, per fitted-on r/t, the measured k/k0 of all four with
+the predictions and their +-1 standard deviation band from the calibration's covariance
+(first order).
 
     .venv/bin/python benchmarks/cross_validation.py [--fit C10,C20] [--mesh-size 2] \
-        [--data ../shared/reference/Inflatable-particles] [--only 0,2] [--save F]
+        [--data ../shared/reference/Inflatable-particles] [--only 0,2] [--save F] \
+        [--figure F.png]
 """
 
 from __future__ import annotations
@@ -49,6 +54,7 @@ def main() -> None:
     parser.add_argument("--only", default=None, help="fit on these r/t only (comma list)")
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--save", default=None)
+    parser.add_argument("--figure", default=None)
     args = parser.parse_args()
     measured = load_type_i(Path(args.data))
     start = PRESETS["ecoflex-0050-yeoh"]
@@ -86,6 +92,9 @@ def main() -> None:
                 tasks.append((setup, constants, moved))
             predicted = dict(zip(others, pool.map(run_forward, tasks), strict=True))
             predicted[rt] = cal.k_fitted[0]
+            bands = {}
+            if args.figure:
+                bands = _bands(pool, setup, fit, cal, {o: targets[o] for o in others}, predicted)
             for o in targets:
                 a = agreement(measured[o].pressure_kpa, predicted[o], measured[o])
                 rows.append((rt, o, a))
@@ -97,7 +106,9 @@ def main() -> None:
                           "correlation": np.asarray(cal.correlation).tolist(),
                           "residual_std": cal.residual_std, "runs": cal.runs, "wall_time_s": wall,
                           "k": {str(o): list(map(float, predicted[o])) for o in targets},
-                          "agreement": {str(o): a for f, o, a in rows if f == rt}})  # fmt: skip
+                          "agreement": {str(o): a for f, o, a in rows if f == rt},
+                          "k_over_k0_std": {str(o): list(map(float, b))
+                                            for o, b in bands.items()}})  # fmt: skip
     print(f"\nfit {args.fit} (Yeoh), mesh {args.mesh_size:g} mm")
     print(f"{'fitted on':>9} {'r/t':>5} {'RMS k/k0':>9} {'RMS rel k':>9} {'k0 ratio':>8}")
     for rt, o, a in rows:
@@ -107,6 +118,67 @@ def main() -> None:
     print("(* the particle fitted on)")
     if args.save:
         Path(args.save).write_text(json.dumps(saved, indent=1))
+    if args.figure:
+        _figure(saved, measured, args, Path(args.figure))
+
+
+def _bands(pool, setup, fit, cal, others, predicted):
+    """std of k/k0 (first order) of each predicted particle from the fit's covariance."""
+    cov = cal.covariance()
+    steps = [1e-3 * abs(v) if u != "mm" else 2e-2 * abs(v)
+             for v, u in zip(cal.values, cal.units, strict=True)]  # fmt: skip
+    tasks, keys = [], []
+    for o, t in others.items():
+        kinds = parameter_kinds("yeoh", 3, fit, t.particle)
+        for j, h in enumerate(steps):
+            values = list(cal.values)
+            values[j] += h
+            constants, particle = apply_parameters(setup, fit, kinds, values, t.particle)
+            tasks.append((setup, constants, Target(particle, t.pressures_kpa, t.k, t.k_std)))
+            keys.append((o, j))
+    runs = dict(zip(keys, pool.map(run_forward, tasks), strict=True))
+    out = {}
+    for o in others:
+        k = predicted[o]
+        ratio = k / k[0]
+        jac = np.column_stack([(runs[(o, j)] / runs[(o, j)][0] - ratio) / h
+                               for j, h in enumerate(steps)])  # fmt: skip
+        out[o] = np.sqrt(np.maximum(np.einsum("pi,ij,pj->p", jac, cov, jac), 0.0))
+    return out
+
+
+def _figure(saved, measured, args, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(saved), figsize=(3.6 * len(saved), 3.6), sharey=True,
+                             constrained_layout=True, squeeze=False)  # fmt: skip
+    colors = {0.0: "C0", 0.5: "C1", 1.0: "C2", 2.0: "C3"}
+    for ax, entry in zip(axes[0], saved, strict=True):
+        rt = entry["fitted_on"]
+        for o, m in measured.items():
+            c = colors.get(o, "k")
+            ax.errorbar(m.pressure_kpa, m.k_over_k0, yerr=m.k_std / m.k0, fmt="o", ms=3,
+                        color=c, capsize=2)  # fmt: skip
+            k = np.array(entry["k"][str(o)])
+            ratio = k / k[0]
+            if o == rt:
+                ax.plot(m.pressure_kpa, ratio, "--", color=c, label=f"r/t={o:g} (fitted)")
+            else:
+                ax.plot(m.pressure_kpa, ratio, "-", color=c, label=f"r/t={o:g} (predicted)")
+                std = np.array(entry.get("k_over_k0_std", {}).get(str(o), np.zeros_like(k)))
+                ax.fill_between(m.pressure_kpa, ratio - std, ratio + std, color=c, alpha=0.25,
+                                lw=0)  # fmt: skip
+        ax.set_title(f"fitted on r/t = {rt:g} ({args.fit})", fontsize=9)
+        ax.set_xlabel("p (kPa)")
+        ax.legend(fontsize=7)
+    axes[0][0].set_ylabel("k / k0")
+    fig.suptitle("points: measured (3 samples x 3 repeats, +-1 std.); lines: model; bands: "
+                 "+-1 std. propagated from the fit's covariance", fontsize=8)  # fmt: skip
+    fig.savefig(path, dpi=150)
+    plt.close(fig)
 
 
 if __name__ == "__main__":

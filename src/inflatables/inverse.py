@@ -194,7 +194,7 @@ def calibrate(
     relative_sigma: float = 0.02,
     jobs: int = 2,
     max_runs: int = 60,
-    tolerance: float = 1e-4,
+    tolerance: float = 1e-3,
     executor: Executor | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> Calibration:
@@ -203,7 +203,8 @@ def calibrate(
     relative_sigma : sigma_i / k_i where a target gives no standard deviation.
     jobs : processes for the forward runs (ignored with ``executor``).
     max_runs : forward runs (all targets together) before the fit gives up.
-    tolerance : relative change of the parameters and of the cost that ends the fit.
+    tolerance : relative change of the parameters and of the cost that ends the fit
+        (1e-3: the measured k scatter by about 1.5%, far more than that moves k).
     """
     start = time.perf_counter()
     if not targets:

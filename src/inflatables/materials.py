@@ -71,6 +71,6 @@ def _load_presets() -> dict[str, Material]:
 
 
 #: Named presets (files in ``inflatables/presets``): ``paper-neo-hookean`` (the paper's
-#: C1 = 30 kPa, Y = 6 C1 = 180 kPa) and ``ecoflex-0050-yeoh`` (the SOROTOKI preset, a
-#: Yeoh fit of Marechal et al.'s Ecoflex 00-50 data), each with its source.
+#: C1 = 30 kPa, Y = 6 C1 = 180 kPa) and ``ecoflex-0050-yeoh`` (the SOROTOKI Ecoflex 00-50
+#: Yeoh preset), each with its source and uncertainty band.
 PRESETS: dict[str, Material] = _load_presets()
