@@ -38,3 +38,11 @@ def test_parameters_are_named_and_checked():
     with pytest.raises(ValueError, match="need more points"):
         calibrate([Target(PARTICLE, np.array([0.0]), np.array([0.1]), np.array([0.0]))],
                   SETUP, ("C10",), jobs=1)  # fmt: skip
+
+
+def test_a_fit_out_of_runs_is_an_error_not_a_result():
+    from inflatables.inverse import CalibrationError
+
+    target = Target(PARTICLE, PRESSURES, np.array([0.2, 0.15]), np.array([0.001, 0.001]))
+    with pytest.raises(CalibrationError, match="max_runs = 2"):
+        calibrate([target], SETUP, ("C10",), jobs=1, max_runs=2)

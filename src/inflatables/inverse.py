@@ -288,6 +288,10 @@ def calibrate(
         res = least_squares(residuals, x0, jac=jacobian, method="trf", x_scale=scale,
                             bounds=(lower, np.full(len(x0), np.inf)), xtol=tolerance,
                             ftol=tolerance, gtol=1e-10, max_nfev=max_runs)  # fmt: skip
+        if res.status <= 0:  # the evaluation budget ran out: not a result
+            raise CalibrationError(
+                f"no convergence within max_runs = {max_runs} forward runs ({res.message})"
+            )
         jac = jacobian(res.x)  # evaluated already where the fit ended (cached)
         k_fit, k_start = evaluate([res.x, x0])
     finally:
