@@ -32,6 +32,17 @@ if TYPE_CHECKING:
     from .simulation import SimulationResult
 
 
+def read_text(path: Path, what: str, error: type[ValueError]) -> str:
+    """The text of ``path``; ``error`` naming ``what`` and the file if it is missing or
+    unreadable."""
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise error(f"{what} {path}: not found") from None
+    except OSError as exc:
+        raise error(f"{what} {path}: cannot be read ({exc.strerror})") from None
+
+
 def write_table(path: Path, table: Mapping[str, Any]) -> None:
     """Write columns (sequences of equal length) as a CSV with a header row."""
     names = list(table)

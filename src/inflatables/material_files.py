@@ -198,13 +198,10 @@ def _parse_uncertainty(data, names, units, values, where: str) -> Uncertainty:
 
 def read_material(path: str | os.PathLike) -> MaterialFile:
     """Read a material file; :class:`MaterialFileError` naming the file if it cannot."""
+    from .io import read_text
+
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise MaterialFileError(f"material file {p}: not found") from None
-    except OSError as exc:
-        raise MaterialFileError(f"material file {p}: cannot be read ({exc.strerror})") from None
+    text = read_text(p, "material file", MaterialFileError)
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:

@@ -36,6 +36,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from .homogeneous import MODES, Stability, nominal_stress, stability
+from .io import read_text
 from .laws import get_law
 from .material_files import MaterialFile, Uncertainty
 from .materials import Material
@@ -93,12 +94,7 @@ def read_test_data(path: str | Path, mode: str | None = None) -> list[TestData]:
     """The load cases in one CSV file (see the module docstring); ``mode`` for a file
     without a ``mode`` column. TestDataError naming the file and line otherwise."""
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise TestDataError(f"test data {p}: not found") from None
-    except OSError as exc:
-        raise TestDataError(f"test data {p}: cannot be read ({exc.strerror})") from None
+    text = read_text(p, "test data", TestDataError)
     rows = [r for r in csv.reader(line for line in text.splitlines() if not line.startswith("#"))]
     rows = [r for r in rows if any(c.strip() for c in r)]
     if len(rows) < 2:

@@ -13,6 +13,13 @@ import numpy as np  # noqa: E402
 from .units import kpa_to_psi, psi_to_kpa  # noqa: E402
 
 
+def _pressure_axis(ax) -> None:
+    """The pressure axis: kPa below, psi on top."""
+    ax.set_xlabel("inflation pressure p (kPa)")
+    top = ax.secondary_xaxis("top", functions=(kpa_to_psi, psi_to_kpa))
+    top.set_xlabel("p (psi)")
+
+
 def error_bar_caption(n: int, what: str) -> str:
     """What the error bars of ``n`` repeats (mesh realisations or tests) stand for."""
     if n < 2:
@@ -29,10 +36,8 @@ def plot_stiffness(
     fig, (ax, ax_k) = plt.subplots(1, 2, figsize=(9, 3.8), constrained_layout=True)
     ax.errorbar(p, table["k_over_k0"], yerr=table["k_over_k0_std"], marker="o", capsize=3)
     ax.axhline(1.0, color="0.6", lw=0.8, ls=":")
-    ax.set_xlabel("inflation pressure p (kPa)")
+    _pressure_axis(ax)
     ax.set_ylabel("k / k0")
-    top = ax.secondary_xaxis("top", functions=(kpa_to_psi, psi_to_kpa))
-    top.set_xlabel("p (psi)")
     ax_k.errorbar(
         p, table["k_N_per_mm"], yerr=table["k_std_N_per_mm"], marker="s", capsize=3, color="C1"
     )
@@ -98,10 +103,8 @@ def plot_study(results: list[dict], path: Path, column: str, label: str) -> None
                 ls="-" if model != "springs" else "--",
                 label=name if model != "springs" or only_springs else None)  # fmt: skip
     ax.axhline(1.0, color="0.6", lw=0.8, ls=":")
-    ax.set_xlabel("inflation pressure p (kPa)")
+    _pressure_axis(ax)
     ax.set_ylabel(label)
-    top = ax.secondary_xaxis("top", functions=(kpa_to_psi, psi_to_kpa))
-    top.set_xlabel("p (psi)")
     ax.legend(ncol=2, fontsize=7, title="solid: continuum, dashed: springs", title_fontsize=7)
     fig.savefig(path, dpi=150)
     plt.close(fig)
@@ -138,10 +141,8 @@ def plot_calibration(curves: dict[str, np.ndarray], path: Path, title: str = "")
                 color="k", capsize=3, label="measured")  # fmt: skip
     ax.plot(p, curves["k_initial_N_per_mm"], "--", color="0.5", label="model, start")
     ax.plot(p, curves["k_fitted_N_per_mm"], "-", color="C3", label="model, fitted")
-    ax.set_xlabel("inflation pressure p (kPa)")
+    _pressure_axis(ax)
     ax.set_ylabel("compressive stiffness k (N/mm)")
-    top = ax.secondary_xaxis("top", functions=(kpa_to_psi, psi_to_kpa))
-    top.set_xlabel("p (psi)")
     ax.legend(fontsize=8)
     if title:
         ax.set_title(title, fontsize=9)
@@ -160,10 +161,8 @@ def plot_band(band, path: Path, title: str = "") -> None:
     ):
         a.fill_between(p, lo, hi, color=color, alpha=0.25, lw=0, label=label)
         a.plot(p, mid, "o-", color=color, ms=4, label="nominal")
-        a.set_xlabel("inflation pressure p (kPa)")
+        _pressure_axis(a)
         a.set_ylabel(name)
-        top = a.secondary_xaxis("top", functions=(kpa_to_psi, psi_to_kpa))
-        top.set_xlabel("p (psi)")
         a.legend(fontsize=8)
     if title:
         fig.suptitle(title, fontsize=9)

@@ -24,7 +24,7 @@ import numpy as np
 from .. import __version__
 from ..experiments import DataError, load_measured
 from ..geometry import GeometryError
-from ..inverse import CalibrationError, Setup, Target, calibrate
+from ..inverse import CalibrationError, Setup, Target, calibrate, parameter_kinds
 from ..io import write_table
 from ..laws import LAWS
 from ..material_files import (
@@ -115,8 +115,6 @@ def run(args: argparse.Namespace) -> int:
                       protocol=protocol)  # fmt: skip
         target = Target(particle, measured.pressure_kpa, measured.k, measured.k_std,
                         label=Path(args.experiments).name)  # fmt: skip
-        from ..inverse import parameter_kinds
-
         parameter_kinds(args.law, len(setup.constants), fit, particle)
         reservation = reserve(args.out)
     except (GeometryError, DataError, ValueError, OutputError) as exc:
