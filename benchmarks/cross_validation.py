@@ -15,7 +15,7 @@ the predictions and their +-1 standard deviation band from the calibration's cov
 
     .venv/bin/python benchmarks/cross_validation.py [--fit C10,C20] [--mesh-size 2] \
         [--data ../shared/reference/Inflatable-particles] [--only 0,2] [--save F] \
-        [--figure F.png]
+        [--figure F.png] [--seam-width-mm W --fit C10,C20,seam_modulus_ratio]
 """
 
 from __future__ import annotations
@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from inflatables.experiments import agreement, load_type_i
+from inflatables.fabrication import Fabrication
 from inflatables.geometry import TypeI
 from inflatables.inverse import (
     Setup,
@@ -55,10 +56,17 @@ def main() -> None:
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--save", default=None)
     parser.add_argument("--figure", default=None)
+    parser.add_argument(
+        "--seam-width-mm",
+        type=float,
+        default=0.0,
+        help="a seam of this width (fit seam_modulus_ratio to use it)",
+    )
     args = parser.parse_args()
     measured = load_type_i(Path(args.data))
     start = PRESETS["ecoflex-0050-yeoh"]
-    setup = Setup("yeoh", tuple(start.constants), mesh_size=args.mesh_size)
+    setup = Setup("yeoh", tuple(start.constants), mesh_size=args.mesh_size,
+                  fabrication=Fabrication(seam_width=args.seam_width_mm))  # fmt: skip
     fit = tuple(args.fit.split(","))
     targets = {
         rt: Target(TypeI.from_ratios(r_over_t=rt), m.pressure_kpa, m.k, m.k_std, f"r/t={rt:g}")
@@ -84,12 +92,12 @@ def main() -> None:
             tasks = []
             for o in others:
                 kinds = parameter_kinds("yeoh", 3, fit, targets[o].particle)
-                constants, particle = apply_parameters(
+                constants, particle, run_setup = apply_parameters(
                     setup, fit, kinds, cal.values, targets[o].particle
                 )
                 other = targets[o]
                 moved = Target(particle, other.pressures_kpa, other.k, other.k_std)
-                tasks.append((setup, constants, moved))
+                tasks.append((run_setup, constants, moved))
             predicted = dict(zip(others, pool.map(run_forward, tasks), strict=True))
             predicted[rt] = cal.k_fitted[0]
             bands = {}
@@ -125,16 +133,18 @@ def main() -> None:
 def _bands(pool, setup, fit, cal, others, predicted):
     """std of k/k0 (first order) of each predicted particle from the fit's covariance."""
     cov = cal.covariance()
-    steps = [1e-3 * abs(v) if u != "mm" else 2e-2 * abs(v)
-             for v, u in zip(cal.values, cal.units, strict=True)]  # fmt: skip
+    steps = [1e-3 * abs(v) if u != "mm" and n != "fillet_aspect" else 2e-2 * abs(v)
+             for n, v, u in zip(cal.names, cal.values, cal.units, strict=True)]  # fmt: skip
     tasks, keys = [], []
     for o, t in others.items():
         kinds = parameter_kinds("yeoh", 3, fit, t.particle)
         for j, h in enumerate(steps):
             values = list(cal.values)
             values[j] += h
-            constants, particle = apply_parameters(setup, fit, kinds, values, t.particle)
-            tasks.append((setup, constants, Target(particle, t.pressures_kpa, t.k, t.k_std)))
+            constants, particle, run_setup = apply_parameters(setup, fit, kinds, values,
+                                                              t.particle)  # fmt: skip
+            tasks.append((run_setup, constants,
+                          Target(particle, t.pressures_kpa, t.k, t.k_std)))  # fmt: skip
             keys.append((o, j))
     runs = dict(zip(keys, pool.map(run_forward, tasks), strict=True))
     out = {}

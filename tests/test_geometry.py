@@ -100,3 +100,28 @@ def test_cap_thickness_and_cavity_corner_readings():
         TypeI(cap_thickness=5.0)
     with pytest.raises(GeometryError, match="cavity_corner"):
         TypeI(cavity_corner="round")
+
+
+def test_an_elliptic_fillet_has_the_volume_and_outline_of_its_ellipse():
+    """fillet_aspect a: the outer corner is the quarter ellipse of semi-axes r (radial) and
+    a r (axial); volume against direct integration, outline on the region's boundary."""
+    import numpy as np
+
+    p = RevolvedProfile(0.0, 8.0, 3.0, outer_corner=2.0, outer_corner_z=1.2)
+    n = 200_000
+    z = (0.5 + np.arange(n)) / n * 6.0 - 3.0
+    zz = np.abs(z) - (3.0 - 1.2)  # height above the corner's centre
+    rho = np.where(zz <= 0, 8.0, 6.0 + 2.0 * np.sqrt(np.maximum(1 - (zz / 1.2) ** 2, 0)))
+    assert math.isclose(p.volume(), np.sum(np.pi * rho**2) * 6.0 / n, rel_tol=1e-6)
+    out = p.outline()
+    assert p.contains(out[:, 0], out[:, 1], tol=1e-9).all()
+    assert not p.contains(out[:, 0] * 1.001 + 1e-3, out[:, 1] * 1.001).any()
+    spec = TypeI.from_ratios(r_over_t=1.0, fillet_aspect=1.5)
+    assert spec.outer_profile().outer_corner_axial == pytest.approx(3.0)
+    assert spec.describe()["fillet_aspect"] == 1.5
+    assert "fillet_aspect" not in TypeI.from_ratios(r_over_t=1.0).describe()  # keys kept
+    assert spec.solid_volume() < TypeI.from_ratios(r_over_t=1.0).solid_volume()
+    with pytest.raises(GeometryError, match=r"= 2: .*\(allowed fillet_aspect <= 1.25\)"):
+        TypeI.from_ratios(r_over_t=2.0, fillet_aspect=2.0)
+    with pytest.raises(GeometryError, match="0.2 <= fillet_aspect <= 5"):
+        TypeI(fillet_aspect=0.1)

@@ -2,11 +2,22 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 from inflatables.geometry import TypeI
-from inflatables.inverse import Setup, Target, calibrate, forward, parameter_kinds
+from inflatables.fabrication import Fabrication
+from inflatables.inverse import (
+    Setup,
+    Target,
+    apply_parameters,
+    calibrate,
+    check_identifiable,
+    forward,
+    parameter_kinds,
+)
 
 PARTICLE = TypeI.from_ratios(r_over_t=0.0)
 #: Small and quick: a 3 mm mesh, a 0.7 mm closure (two steps), two pressures.
@@ -33,8 +44,25 @@ def test_parameters_are_named_and_checked():
     assert parameter_kinds("yeoh", 3, ("C10", "cap_thickness"), PARTICLE) == [
         ("material", "MPa"), ("geometry", "mm")
     ]  # fmt: skip
-    with pytest.raises(ValueError, match="neither a constant"):
+    assert parameter_kinds("yeoh", 3, ("fillet_aspect", "seam_modulus_ratio", "seam_width"),
+                           PARTICLE) == [("geometry", "-"), ("fabrication", "-"),
+                                         ("fabrication", "mm")]  # fmt: skip
+    with pytest.raises(ValueError, match="neither a constant.*nor a fabrication parameter"):
         parameter_kinds("yeoh", 3, ("C01",), PARTICLE)
+    kinds = parameter_kinds("neo-hookean", 1, ("seam_modulus_ratio",), PARTICLE)
+    with pytest.raises(ValueError, match="seam_modulus_ratio needs a seam"):
+        check_identifiable(SETUP, ("seam_modulus_ratio",), kinds)
+    kinds = parameter_kinds("neo-hookean", 1, ("inlet_radius",), PARTICLE)
+    with pytest.raises(ValueError, match="inlet_radius with a modulus ratio of 1"):
+        check_identifiable(replace(SETUP, fabrication=Fabrication(inlet_modulus_ratio=1.0)),
+                           ("inlet_radius",), kinds)  # fmt: skip
+    names = ("C10", "seam_modulus_ratio", "cap_thickness")
+    constants, particle, setup = apply_parameters(
+        SETUP, names, parameter_kinds("neo-hookean", 1, names, PARTICLE), (0.04, 2.0, 1.5),
+        PARTICLE,
+    )  # fmt: skip
+    assert constants == (0.04,) and particle.cap == 1.5
+    assert setup.fabrication.seam_modulus_ratio == 2.0 and SETUP.fabrication == Fabrication()
     with pytest.raises(ValueError, match="need more points"):
         calibrate([Target(PARTICLE, np.array([0.0]), np.array([0.1]), np.array([0.0]))],
                   SETUP, ("C10",), jobs=1)  # fmt: skip
@@ -46,3 +74,18 @@ def test_a_fit_out_of_runs_is_an_error_not_a_result():
     target = Target(PARTICLE, PRESSURES, np.array([0.2, 0.15]), np.array([0.001, 0.001]))
     with pytest.raises(CalibrationError, match="max_runs = 2"):
         calibrate([target], SETUP, ("C10",), jobs=1, max_runs=2)
+
+
+def test_a_fabrication_parameter_is_fitted_like_a_constant():
+    """Synthetic k(p) of a particle with a 3 mm seam of modulus ratio 2.5 (C10 known):
+    the fit of seam_modulus_ratio from 1.5 returns 2.5, and the fitted setup carries it."""
+    setup = replace(SETUP, fabrication=Fabrication(seam_width=3.0, seam_modulus_ratio=2.5))
+    probe = Target(PARTICLE, PRESSURES, np.ones(2), np.zeros(2))
+    truth = forward(setup, (0.030,), probe)
+    assert truth[0] / forward(SETUP, (0.030,), probe)[0] > 1.03  # the seam shows in k0
+    start = replace(SETUP, fabrication=Fabrication(seam_width=3.0, seam_modulus_ratio=1.5))
+    target = Target(PARTICLE, PRESSURES, truth, 0.01 * truth, label="synthetic")
+    result = calibrate([target], start, ("seam_modulus_ratio",), jobs=1, max_runs=16)
+    assert result.values[0] == pytest.approx(2.5, rel=2e-3)
+    assert result.units == ("-",)
+    assert result.fabrication.seam_modulus_ratio == pytest.approx(2.5, rel=2e-3)

@@ -83,3 +83,19 @@ def test_block_mesh():
     m = mesh_block(4.0, 1.0)
     assert np.isclose(m.volume(), 64.0)
     assert len(m.cavity_faces) == 0
+
+
+@pytest.mark.parametrize("aspect", [0.6, 1.5])
+def test_an_elliptic_fillet_is_meshed_on_its_ellipse(aspect):
+    """fillet_aspect: every node of the outer surface (10-node, curved) lies on the
+    quarter-ellipse outline (to the outline's sampling, 1e-3 mm), and the mesh has the
+    profile's volume."""
+    from scipy.spatial import cKDTree
+
+    spec = TypeI.from_ratios(r_over_t=1.0 if aspect > 1 else 2.0, fillet_aspect=aspect)
+    m = mesh_particle(spec, mesh_size=1.5, order=2, symmetry="eighth")
+    x = m.nodes[m.outer_nodes]
+    profile = spec.outer_profile()
+    gap, _ = cKDTree(profile.outline(20_000)).query(np.c_[np.hypot(x[:, 0], x[:, 1]), x[:, 2]])
+    assert gap.max() < 1e-3
+    assert np.isclose(8 * m.volume(), spec.solid_volume(), rtol=0.01)

@@ -87,7 +87,8 @@ class MeanDilatation(Protocol):
     each step; it needs only these:
 
     - ``cells`` (M, n): the nodes of each element; ``volumes`` (M,): V_e (mm^3);
-    - ``bulk_modulus``: K (MPa) of the quadratic volumetric energy;
+    - ``bulk_modulus``: K (MPa) of the quadratic volumetric energy, one value or one per
+      element (M,) for a heterogeneous solid;
     - ``dilatations(x)``: theta_e (M,) and d theta_e / d x_a (M, n, 3), 1/mm;
     - ``dilatation_curvature(x, weights)``: the blocks (N/mm) of
       sum_e weights_e V_e d2 theta_e / dx dx, weights in MPa.
@@ -100,7 +101,7 @@ class MeanDilatation(Protocol):
     def volumes(self) -> np.ndarray: ...
 
     @property
-    def bulk_modulus(self) -> float: ...
+    def bulk_modulus(self) -> float | np.ndarray: ...
 
     def dilatations(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
 

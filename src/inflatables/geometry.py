@@ -35,7 +35,10 @@ class RevolvedProfile:
 
     The region is ``rho_inner <= rho <= rho_outer``, ``|z| <= half_height`` (mm). The two
     corners at ``rho_outer`` are rounded with radius ``outer_corner``; the two at
-    ``rho_inner`` with ``inner_corner`` (only meaningful when ``rho_inner > 0``).
+    ``rho_inner`` with ``inner_corner`` (only meaningful when ``rho_inner > 0``). With
+    ``outer_corner_z`` the outer corners are quarter ellipses instead, of radial semi-axis
+    ``outer_corner`` and axial semi-axis ``outer_corner_z`` (a fillet that is not a
+    perfect arc).
     """
 
     rho_inner: float
@@ -43,21 +46,29 @@ class RevolvedProfile:
     half_height: float
     outer_corner: float = 0.0
     inner_corner: float = 0.0
+    outer_corner_z: float | None = None
+
+    @property
+    def outer_corner_axial(self) -> float:
+        """The outer corners' extent along z (mm): ``outer_corner_z`` or the radius."""
+        return self.outer_corner if self.outer_corner_z is None else self.outer_corner_z
 
     def area_moment(self) -> tuple[float, float]:
         """Area (mm^2) and first moment about the axis, int rho dA (mm^3), of the region."""
         width = self.rho_outer - self.rho_inner
         area = width * 2 * self.half_height
         moment = 0.5 * (self.rho_outer**2 - self.rho_inner**2) * 2 * self.half_height
-        # Each rounded corner removes a square minus a quarter disc (area c^2 (1 - pi/4)).
-        for c, sign in ((self.outer_corner, +1.0), (self.inner_corner, -1.0)):
+        # Each rounded corner removes a rectangle c x cz minus a quarter ellipse (area
+        # c cz (1 - pi/4)); the quarter ellipse's centroid is 4c / (3 pi) from its centre.
+        for c, cz, sign in ((self.outer_corner, self.outer_corner_axial, +1.0),
+                            (self.inner_corner, self.inner_corner, -1.0)):  # fmt: skip
             if c <= 0:
                 continue
             edge = self.rho_outer if sign > 0 else self.rho_inner
             square_centroid = edge - sign * c / 2
             disc_centroid = edge - sign * c + sign * 4 * c / (3 * math.pi)
-            piece_area = c * c * (1 - math.pi / 4)
-            piece_moment = c * c * square_centroid - math.pi * c * c / 4 * disc_centroid
+            piece_area = c * cz * (1 - math.pi / 4)
+            piece_moment = c * cz * square_centroid - math.pi * c * cz / 4 * disc_centroid
             area -= 2 * piece_area
             moment -= 2 * piece_moment
         return area, moment
@@ -70,19 +81,22 @@ class RevolvedProfile:
         """Dense (rho, z) samples (K, 2) of the outline without the axis, ``n`` per side."""
         ri, ro, h = self.rho_inner, self.rho_outer, self.half_height
         co, ci = self.outer_corner, (self.inner_corner if ri > 0 else 0.0)
+        coz = self.outer_corner_axial
         s = np.linspace(0, 1, n)
         pieces = [
             np.c_[ri + ci + s * (ro - co - ri - ci), -h + 0 * s],
             np.c_[ri + ci + s * (ro - co - ri - ci), h + 0 * s],
-            np.c_[ro + 0 * s, -h + co + s * (2 * h - 2 * co)],
+            np.c_[ro + 0 * s, -h + coz + s * (2 * h - 2 * coz)],
         ]
         if ri > 0:  # on the axis (rho = 0) there is no surface
             pieces.append(np.c_[ri + 0 * s, -h + ci + s * (2 * h - 2 * ci)])
         phi = s * math.pi / 2
-        for c, cx, sx in ((co, ro - co, +1), (ci, ri + ci, -1)):
+        for c, cz, cx, sx in ((co, coz, ro - co, +1), (ci, ci, ri + ci, -1)):
             if c > 0:
                 for sz in (+1, -1):
-                    pieces.append(np.c_[cx + sx * c * np.cos(phi), sz * (h - c + c * np.sin(phi))])
+                    pieces.append(
+                        np.c_[cx + sx * c * np.cos(phi), sz * (h - cz + cz * np.sin(phi))]
+                    )
         return np.concatenate(pieces)
 
     def contains(self, rho: np.ndarray, z: np.ndarray, tol: float = 1e-9) -> np.ndarray:
@@ -90,18 +104,17 @@ class RevolvedProfile:
         ri, ro, h = self.rho_inner, self.rho_outer, self.half_height
         az = np.abs(z)
         inside = (rho >= ri - tol) & (rho <= ro + tol) & (az <= h + tol)
-        for c, cx, beyond in (
-            (self.outer_corner, ro - self.outer_corner, rho > ro - self.outer_corner),
-            (
-                self.inner_corner if ri > 0 else 0.0,
-                ri + self.inner_corner,
-                rho < ri + self.inner_corner,
-            ),
-        ):
+        ci = self.inner_corner if ri > 0 else 0.0
+        for c, cz, cx, beyond in (
+            (self.outer_corner, self.outer_corner_axial, ro - self.outer_corner,
+             rho > ro - self.outer_corner),
+            (ci, ci, ri + ci, rho < ri + ci),
+        ):  # fmt: skip
             if c > 0:
-                corner = beyond & (az > h - c)
-                dist = np.hypot(rho - cx, az - (h - c))
-                inside &= ~corner | (dist <= c + tol)
+                corner = beyond & (az > h - cz)
+                # the ellipse's normalised radius, in lengths of the larger semi-axis
+                dist = np.hypot((rho - cx) / c, (az - (h - cz)) / cz) * max(c, cz)
+                inside &= ~corner | (dist <= max(c, cz) + tol)
         return inside
 
 
@@ -173,6 +186,7 @@ class _Cylinder:
     fillet_radius: float
     cap_thickness: float | None
     cavity_corner: str
+    fillet_aspect: float
 
     def cavity_profile(self) -> RevolvedProfile:
         raise NotImplementedError
@@ -204,6 +218,14 @@ class _Cylinder:
                 f"fillet_radius r = {r:g} mm: must lie in [0, min(H/2, R)] = "
                 f"[0, {min(H / 2, R):g}] mm"
             )
+        a = self.fillet_aspect
+        if not (isinstance(a, (int, float)) and math.isfinite(a) and 0.2 <= a <= 5):
+            raise GeometryError(f"fillet_aspect = {a!r}: allowed 0.2 <= fillet_aspect <= 5")
+        if a * r > H / 2:
+            raise GeometryError(
+                f"fillet_aspect = {a:g}: the fillet's axial extent a r = {a * r:g} mm must be "
+                f"<= H/2 = {H / 2:g} mm (allowed fillet_aspect <= {H / 2 / r:g})"
+            )
 
     @property
     def cap(self) -> float:
@@ -224,7 +246,14 @@ class _Cylinder:
 
     def outer_profile(self) -> RevolvedProfile:
         """The solid's outline (before removing the cavity)."""
-        return RevolvedProfile(0.0, self.radius, self.height / 2, self.fillet_radius)
+        a = self.fillet_aspect
+        axial = None if a == 1.0 else a * self.fillet_radius
+        return RevolvedProfile(0.0, self.radius, self.height / 2, self.fillet_radius,
+                               outer_corner_z=axial)  # fmt: skip
+
+    def _fillet_describe(self) -> dict[str, float]:
+        """The fillet's aspect where it is not a circular arc (records keep their keys)."""
+        return {} if self.fillet_aspect == 1.0 else {"fillet_aspect": self.fillet_aspect}
 
     def cavity_volume(self) -> float:
         """Analytic cavity volume (mm^3) of the undeformed particle (Pappus)."""
@@ -256,6 +285,10 @@ class TypeI(_Cylinder):
     cap_thickness : thickness of the flat top and bottom walls; ``None`` means t (the
         paper's single "wall thickness"). A reading of docs/readings.md: the particles are
         moulded as two halves, and the paper never states the caps' thickness.
+    fillet_aspect : the outer fillet's axial over radial extent (default 1, a circular
+        arc of radius r): a quarter ellipse of semi-axes r (radial) and a r (axial),
+        a fillet that is not a perfect arc (a printed mould's corner); 0.2 <= a <= 5,
+        a r <= H/2. The cavity corner stays a circular arc.
     """
 
     height: float = 10.0
@@ -265,6 +298,7 @@ class TypeI(_Cylinder):
     cavity_fillet_radius: float | None = field(default=None)
     cap_thickness: float | None = field(default=None)
     cavity_corner: str = "same-radius"
+    fillet_aspect: float = 1.0
 
     kind = "I"
 
@@ -288,7 +322,7 @@ class TypeI(_Cylinder):
                 f"cavity_fillet_radius = {rc!r} mm: must lie in [0, min(R - t, H/2 - t_cap)] = "
                 f"[0, {limit:g}] mm"
             )
-        if r > min(t, tc) and (rc < r - t or tc != t):
+        if r > min(t, tc) and (rc < r - t or tc != t or self.fillet_aspect != 1.0):
             wall = min_wall(self.outer_profile(), self.cavity_profile())
             if wall < 0.1 * min(t, tc):
                 raise GeometryError(
@@ -366,6 +400,7 @@ class TypeI(_Cylinder):
             "r_over_t": self.r_over_t,
             "h_over_t": self.h_over_t,
             "R_over_t": self.R_over_t,
+            **self._fillet_describe(),
         }
 
 
@@ -394,6 +429,7 @@ class TypeII(_Cylinder):
     pillar_fillet_radius: float | None = field(default=None)
     cap_thickness: float | None = field(default=None)
     cavity_corner: str = "same-radius"
+    fillet_aspect: float = 1.0  # the outer fillet's axial / radial extent, as type I
 
     kind = "II"
 
@@ -509,4 +545,5 @@ class TypeII(_Cylinder):
             "pillar_fillet_radius_mm": self.pillar_radius_corner, "cap_thickness_mm": self.cap,
             "cavity_corner": self.cavity_corner, "r_over_t": self.r_over_t,
             "Ra_over_t": self.Ra_over_t, "R_over_t": self.R_over_t, "h_over_t": self.h_over_t,
+            **self._fillet_describe(),
         }  # fmt: skip

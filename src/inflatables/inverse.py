@@ -9,16 +9,20 @@ measured pressures, meets the measured k of every target in the least-squares se
 
 on k itself (not only k/k0), with sigma_i the measured standard deviation (or
 ``relative_sigma`` x k_i where none is given). The parameters may be the law's constants
-(``C10``, ``C20``, ``mu_1``, ...) and the particle's geometry fields (``cap_thickness``,
-``thickness``, ``cavity_fillet_radius``...; lengths in mm); each target's mesh is made
-once per geometry (same seed), so a material-only fit moves no node.
+(``C10``, ``C20``, ``mu_1``, ...), the particle's geometry fields (``cap_thickness``,
+``thickness``, ``cavity_fillet_radius``, ``fillet_aspect``...; lengths in mm) and the
+fabrication features of :mod:`inflatables.fabrication` (``seam_modulus_ratio``,
+``seam_width``, ``inlet_modulus_ratio``...; their starting values from ``Setup.
+fabrication``); each target's mesh is made once per geometry (same seed), so a fit of
+material and fabrication parameters moves no node.
 
 The solver is scipy's trust-region least squares with a forward-difference Jacobian whose
 columns are separate forward runs, run in parallel (``jobs`` processes, forked): an
 iteration costs one run per target for the residual and one per target and parameter for
-the Jacobian. Steps are relative: 1e-3 for material constants (k is converged to far
-better than that), 2e-2 for geometry (the mesh is remade, which adds noise of order 1e-3
-to k). Standard errors and correlations come from that Jacobian at the optimum:
+the Jacobian. Steps are relative: 1e-3 for material constants and modulus ratios (k is
+converged to far better than that), 2e-2 for geometry (the mesh is remade, which adds
+noise of order 1e-3 to k) and for the fabrication's lengths (sampled per element).
+Standard errors and correlations come from that Jacobian at the optimum:
 cov = s^2 (J^T J)^-1 with s^2 = sum r^2 / (n - p) (s near 1 means the residual is the
 measurement scatter; above it, model error). A forward run that cannot produce k (a
 pressure the particle cannot hold at the trial constants) stops the fit with its reason.
@@ -36,6 +40,7 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 from scipy.optimize import least_squares
 
+from .fabrication import Fabrication
 from .geometry import TypeI, TypeII
 from .laws import get_law
 from .materials import Material
@@ -74,11 +79,13 @@ class Setup:
     seed: int = 0
     protocol: tuple[tuple[str, object], ...] = ()
     force_tol: float | None = None
+    fabrication: Fabrication = Fabrication()
 
     def model(self, constants: tuple[float, ...]) -> ContinuumModel:
         material = Material(self.law, constants, kappa_ratio=self.kappa_ratio,
                             source="inflatables calibrate")  # fmt: skip
-        return ContinuumModel(material=material, contact=FlatContact(friction=self.friction))
+        return ContinuumModel(material=material, contact=FlatContact(friction=self.friction),
+                              fabrication=self.fabrication)  # fmt: skip
 
 
 @dataclass(frozen=True, eq=False)
@@ -94,6 +101,7 @@ class Calibration:
     correlation: np.ndarray
     material: Material
     particles: tuple[TypeI | TypeII, ...]
+    fabrication: Fabrication
     k_initial: tuple[np.ndarray, ...]
     k_fitted: tuple[np.ndarray, ...]
     residual_std: float  # s (in units of sigma)
@@ -107,23 +115,31 @@ class Calibration:
         return self.correlation * np.outer(se, se)
 
 
+#: Parameters without a unit (the rest of the geometry and fabrication is in mm).
+RATIOS = ("fillet_aspect", "seam_modulus_ratio", "inlet_modulus_ratio")
+
+
 def parameter_kinds(law: str, count: int, names: tuple[str, ...], particle: TypeI | TypeII):
-    """Each name's kind (``"material"`` or ``"geometry"``) and unit; ValueError naming
-    the allowed names otherwise."""
+    """Each name's kind (``"material"``, ``"geometry"`` or ``"fabrication"``) and unit;
+    ValueError naming the allowed names otherwise."""
     definition = get_law(law)
     constants = definition.constant_names(count)
     units = definition.constant_units(count)
     geometry = [f.name for f in fields(particle) if f.type in ("float", "float | None")]
+    fabrication = [f.name for f in fields(Fabrication)]
     out = []
     for n in names:
         if n in constants:
             out.append(("material", units[constants.index(n)]))
         elif n in geometry:
-            out.append(("geometry", "mm"))
+            out.append(("geometry", "-" if n in RATIOS else "mm"))
+        elif n in fabrication:
+            out.append(("fabrication", "-" if n in RATIOS else "mm"))
         else:
             raise ValueError(
-                f"fit: {n!r} is neither a constant of the {law} law ({', '.join(constants)}) "
-                f"nor a geometry parameter ({', '.join(geometry)})"
+                f"fit: {n!r} is neither a constant of the {law} law ({', '.join(constants)}), "
+                f"a geometry parameter ({', '.join(geometry)}) nor a fabrication parameter "
+                f"({', '.join(fabrication)})"
             )
     if len(set(names)) != len(names) or not names:
         raise ValueError(f"fit: {', '.join(names)!r}: name each parameter once")
@@ -131,17 +147,47 @@ def parameter_kinds(law: str, count: int, names: tuple[str, ...], particle: Type
 
 
 def apply_parameters(setup: Setup, names, kinds, values, particle):
-    """The law's constants and the particle with the parameters ``names`` set to
-    ``values`` (``kinds`` from :func:`parameter_kinds`)."""
+    """The law's constants, the particle and the setup (its fabrication) with the
+    parameters ``names`` set to ``values`` (``kinds`` from :func:`parameter_kinds`)."""
     constants = list(setup.constants)
     cnames = get_law(setup.law).constant_names(len(constants))
-    geometry = {}
+    changed: dict[str, dict[str, float]] = {"geometry": {}, "fabrication": {}}
     for n, (kind, _), v in zip(names, kinds, values, strict=True):
         if kind == "material":
             constants[cnames.index(n)] = float(v)
         else:
-            geometry[n] = float(v)
-    return tuple(constants), (replace(particle, **geometry) if geometry else particle)
+            changed[kind][n] = float(v)
+    if changed["geometry"]:
+        particle = replace(particle, **changed["geometry"])
+    if changed["fabrication"]:
+        setup = replace(setup, fabrication=replace(setup.fabrication, **changed["fabrication"]))
+    return tuple(constants), particle, setup
+
+
+def starting_value(setup: Setup, name: str, kind: str, particle: TypeI | TypeII) -> float:
+    """Where a fit of parameter ``name`` starts: the setup's constant or fabrication, or
+    the particle's field (a cap or inlet depth left at None: the cap thickness)."""
+    if kind == "material":
+        cnames = get_law(setup.law).constant_names(len(setup.constants))
+        return float(setup.constants[cnames.index(name)])
+    v = getattr(particle if kind == "geometry" else setup.fabrication, name)
+    return float(v if v is not None else particle.cap)
+
+
+def check_identifiable(setup: Setup, names, kinds) -> None:
+    """ValueError for a fabrication ratio whose region is off (k would not depend on it)."""
+    fab = setup.fabrication
+    for n, (kind, _) in zip(names, kinds, strict=True):
+        if kind != "fabrication":
+            continue
+        if n.startswith("seam") and fab.seam_width == 0 and "seam_width" not in names:
+            raise ValueError(f"fit: {n} needs a seam: give seam_width > 0 mm")
+        if n.startswith("inlet") and fab.inlet_radius == 0 and "inlet_radius" not in names:
+            raise ValueError(f"fit: {n} needs an inlet patch: give inlet_radius > 0 mm")
+        if n.endswith("_width") or n.endswith("_radius"):
+            ratio = fab.seam_modulus_ratio if n.startswith("seam") else fab.inlet_modulus_ratio
+            if ratio == 1.0 and n.split("_")[0] + "_modulus_ratio" not in names:
+                raise ValueError(f"fit: {n} with a modulus ratio of 1 changes nothing")
 
 
 def forward(setup: Setup, constants: tuple[float, ...], target: Target) -> np.ndarray:
@@ -214,19 +260,14 @@ def calibrate(
     kinds = [parameter_kinds(setup.law, len(setup.constants), fit, t.particle) for t in targets]
     kinds0 = kinds[0]
     names = tuple(fit)
+    check_identifiable(setup, names, kinds0)
     units = tuple(u for _, u in kinds0)
-    cnames = get_law(setup.law).constant_names(len(setup.constants))
-    initial = []
-    for n, (kind, _) in zip(names, kinds0, strict=True):
-        if kind == "material":
-            initial.append(setup.constants[cnames.index(n)])
-        else:
-            v = getattr(targets[0].particle, n)
-            initial.append(float(v if v is not None else targets[0].particle.thickness))
-    x0 = np.array(initial, dtype=float)
+    x0 = np.array([starting_value(setup, n, k, targets[0].particle)
+                   for n, (k, _) in zip(names, kinds0, strict=True)])  # fmt: skip
     scale = np.array([abs(v) if v != 0 else (1e-3 if k == "material" else 1.0)
                       for v, (k, _) in zip(x0, kinds0, strict=True)])  # fmt: skip
-    steps = np.array([1e-3 if k == "material" else 2e-2 for k, _ in kinds0]) * scale
+    fine = [k == "material" or (k == "fabrication" and u == "-") for k, u in kinds0]
+    steps = np.where(fine, 1e-3, 2e-2) * scale
     k_meas = np.concatenate([t.k for t in targets])
     sigma = np.concatenate([
         np.where(t.k_std > 0, t.k_std, relative_sigma * t.k) for t in targets
@@ -246,8 +287,8 @@ def calibrate(
     def tasks_for(x: np.ndarray):
         out = []
         for t, kd in zip(targets, kinds, strict=True):
-            constants, particle = apply_parameters(setup, names, kd, x, t.particle)
-            out.append((setup, constants, replace(t, particle=particle)))
+            constants, particle, run_setup = apply_parameters(setup, names, kd, x, t.particle)
+            out.append((run_setup, constants, replace(t, particle=particle)))
         return out
 
     def evaluate(points: list[np.ndarray]) -> list[np.ndarray]:
@@ -282,7 +323,7 @@ def calibrate(
         return np.column_stack([(kj - base) / (steps[j] * sigma) for j, kj in enumerate(ks)])
 
     lower = np.array([1e-9 if (k == "material" and u == "MPa" and n in ("C10", "mu_1"))
-                      else (1e-3 if k == "geometry" else -np.inf)
+                      else (1e-3 if k != "material" else -np.inf)
                       for n, (k, u) in zip(names, kinds0, strict=True)])  # fmt: skip
     try:
         res = least_squares(residuals, x0, jac=jacobian, method="trf", x_scale=scale,
@@ -307,7 +348,8 @@ def calibrate(
     se = np.sqrt(np.abs(np.diag(cov)))
     with np.errstate(all="ignore"):
         corr = cov / np.outer(se, se)
-    constants, _ = apply_parameters(setup, names, kinds0, res.x, targets[0].particle)
+    constants, _, fitted_setup = apply_parameters(setup, names, kinds0, res.x,
+                                                  targets[0].particle)  # fmt: skip
     particles = tuple(apply_parameters(setup, names, kd, res.x, t.particle)[1]
                       for t, kd in zip(targets, kinds, strict=True))  # fmt: skip
     split = np.cumsum([t.k.size for t in targets])[:-1]
@@ -315,6 +357,7 @@ def calibrate(
         names=names, units=units, initial=tuple(map(float, x0)), values=tuple(map(float, res.x)),
         standard_errors=tuple(map(float, se)), correlation=corr,
         material=setup.model(constants).material, particles=particles,
+        fabrication=fitted_setup.fabrication,
         k_initial=tuple(np.split(k_start, split)), k_fitted=tuple(np.split(k_fit, split)),
         residual_std=math.sqrt(s2), runs=runs, iterations=int(res.nfev),
         wall_time=time.perf_counter() - start, message=str(res.message),

@@ -82,12 +82,14 @@ def _profile_face(occ, p: RevolvedProfile) -> int:
     eps = 1e-9 * max(p.rho_outer, p.half_height)
     ri, ro, h = p.rho_inner, p.rho_outer, p.half_height
     co, ci = p.outer_corner, (p.inner_corner if ri > 0 else 0.0)
-    # Counter-clockwise corners; each entry is (point, arc centre or None).
+    coz = p.outer_corner_axial if co > 0 else 0.0
+    # Counter-clockwise corners; each entry is (point, arc centre or None): the arc to
+    # the next point, a quarter circle or (outer corners of unequal semi-axes) ellipse.
     path = [
         ((ri + ci, -h), None),
-        ((ro - co, -h), (ro - co, -h + co) if co > 0 else None),
-        ((ro, -h + co), None),
-        ((ro, h - co), (ro - co, h - co) if co > 0 else None),
+        ((ro - co, -h), (ro - co, -h + coz) if co > 0 else None),
+        ((ro, -h + coz), None),
+        ((ro, h - coz), (ro - co, h - coz) if co > 0 else None),
         ((ro - co, h), None),
         ((ri + ci, h), (ri + ci, h - ci) if ci > 0 else None),
         ((ri, h - ci), None),
@@ -105,13 +107,19 @@ def _profile_face(occ, p: RevolvedProfile) -> int:
         pts[-1] = (pts[-1][0], pts[-1][1] or last[1])
     tags = [occ.addPoint(x, 0.0, z) for (x, z), _ in pts]
     curves = []
-    for i, (_, centre) in enumerate(pts):
+    for i, (start, centre) in enumerate(pts):
         a, b = tags[i], tags[(i + 1) % len(tags)]
         if centre is None:
             curves.append(occ.addLine(a, b))
-        else:
-            c = occ.addPoint(centre[0], 0.0, centre[1])
+            continue
+        c = occ.addPoint(centre[0], 0.0, centre[1])
+        end = pts[(i + 1) % len(pts)][0]
+        ends = (math.dist(start, centre), math.dist(end, centre))
+        if abs(ends[0] - ends[1]) <= eps:
             curves.append(occ.addCircleArc(a, c, b))
+        else:  # an ellipse: its major axis through the farther end point
+            major = a if ends[0] > ends[1] else b
+            curves.append(occ.addEllipseArc(a, c, major, b))
     loop = occ.addCurveLoop(curves)
     return occ.addPlaneSurface([loop])
 

@@ -224,6 +224,8 @@ def test_one_mesh_realisation_promises_no_error_bars(run_dir):
         (["--model", "yeoh", "--contact", "rough", "--contact-stiffness", "30"],
          "--contact-stiffness"),
         (["--u-l", "0.018", "--modulus", "180"], "--u-l and --modulus"),
+        (["--seam-width-mm", "1"], "--seam-width-mm"),
+        (["--inlet-modulus-ratio", "5"], "--inlet-modulus-ratio"),
     ],
 )  # fmt: skip
 def test_options_that_do_not_apply_are_refused(tmp_path, capsys, args, flag):
@@ -242,6 +244,14 @@ def test_options_that_do_not_apply_are_refused(tmp_path, capsys, args, flag):
         (["--t", "0"], ["--t", "0 mm"]),
         (["--particle", "II", "--r-over-t", "3.5"], ["--r-over-t 3.5", "r/t <="]),
         (["--cap-thickness", "6"], ["--cap-thickness 6", "allowed"]),
+        (["--r-over-t", "2", "--fillet-aspect", "2"],
+         ["--fillet-aspect 2", "allowed fillet_aspect <= 1.25"]),
+        (["--fillet-aspect", "9"], ["--fillet-aspect", "9", "allowed range [0.2, 5]"]),
+        (["--model", "yeoh", "--seam-width-mm", "12"],
+         ["--seam-width-mm 12 mm", "allowed 0 <= seam_width < H = 10 mm"]),
+        (["--model", "yeoh", "--seam-modulus-ratio", "0"], ["--seam-modulus-ratio", "0"]),
+        (["--model", "yeoh", "--inlet-radius-mm", "10"],
+         ["--inlet-radius-mm 10 mm", "< R = 10 mm"]),
     ],
 )  # fmt: skip
 def test_errors_name_the_options_as_typed(tmp_path, capsys, args, words):

@@ -66,3 +66,46 @@ def test_thick_sphere_inflation_matches_the_closed_form():
         x = newton_minimize(Total((energy, PressureLoad(volume, p))), x, 1e-12, fixed=fixed).x
         stretch = np.linalg.norm(x[mesh.cavity_nodes], axis=1).mean() / inner
         assert abs(thick_sphere_pressure(stretch, inner, outer, mu) / p - 1) < 2e-3
+
+
+@pytest.mark.parametrize(
+    "material",
+    [LAWS[2], Material("ogden", (0.02, 2.0, 0.005, -1.5))],
+    ids=lambda m: m.law,
+)
+def test_a_heterogeneous_modulus_keeps_gradient_and_hessian_exact(p2_block, rng, material):
+    """Per-element moduli (a seam, a patch): the derivatives still match finite
+    differences, and the volumetric part uses K_e = s_e K."""
+    material = Material(material.law, material.constants, kappa_ratio=10)
+    scale = rng.uniform(0.5, 3.0, p2_block.tets.shape[0])
+    term = hyperelastic(p2_block, material, modulus_scale=scale)
+    assert np.allclose(term.bulk_modulus, scale * material.bulk_modulus)
+    x = p2_block.nodes * [1.1, 0.95, 1.02] + 0.01 * rng.standard_normal(p2_block.nodes.shape)
+    dofs = sampled_dofs(rng, x, count=40)
+    _, g = term.value_and_gradient(x)
+    g_fd = finite_difference_gradient(term, x, dofs=dofs)
+    assert np.abs(g.flat[dofs] - g_fd.flat[dofs]).max() < 1e-6 * np.abs(g).max()
+    h = term.hessian(x).tocsr()
+    h_fd = finite_difference_hessian(term, x, dofs=dofs)
+    assert np.abs(h[:, dofs].toarray() - h_fd[:, dofs]).max() < 1e-6 * abs(h).max()
+
+
+def test_a_uniform_modulus_scale_scales_energy_gradient_and_hessian(p2_block, rng):
+    """s_e = 2.5 everywhere is the material with every modulus x 2.5; s_e = 1 is the
+    homogeneous term, bit for bit."""
+    material = LAWS[1]
+    x = p2_block.nodes * [1.05, 0.97, 1.01] + 0.01 * rng.standard_normal(p2_block.nodes.shape)
+    plain = hyperelastic(p2_block, material)
+    ones = hyperelastic(p2_block, material, modulus_scale=np.ones(p2_block.tets.shape[0]))
+    scaled = hyperelastic(p2_block, material, modulus_scale=np.full(p2_block.tets.shape[0], 2.5))
+    e0, g0 = plain.value_and_gradient(x)
+    e1, g1 = ones.value_and_gradient(x)
+    e2, g2 = scaled.value_and_gradient(x)
+    assert e1 == e0 and np.array_equal(g1, g0)
+    assert np.array_equal(ones.hessian(x).tocsr().toarray(), plain.hessian(x).tocsr().toarray())
+    assert e2 == pytest.approx(2.5 * e0, rel=1e-13)
+    assert np.allclose(g2, 2.5 * g0, rtol=1e-12, atol=1e-14 * np.abs(g0).max())
+    h0, h2 = plain.hessian(x).tocsr(), scaled.hessian(x).tocsr()
+    assert abs(h2 - 2.5 * h0).max() < 1e-12 * abs(h2).max()
+    with pytest.raises(ValueError, match="modulus_scale"):
+        hyperelastic(p2_block, material, modulus_scale=np.zeros(p2_block.tets.shape[0]))

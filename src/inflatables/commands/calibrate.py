@@ -24,7 +24,14 @@ import numpy as np
 from .. import __version__
 from ..experiments import DataError, load_measured
 from ..geometry import GeometryError
-from ..inverse import CalibrationError, Setup, Target, calibrate, parameter_kinds
+from ..inverse import (
+    CalibrationError,
+    Setup,
+    Target,
+    calibrate,
+    check_identifiable,
+    parameter_kinds,
+)
 from ..io import write_table
 from ..laws import LAWS
 from ..material_files import (
@@ -36,7 +43,15 @@ from ..material_files import (
 )
 from ..output_folder import OutputError, OutputWriteError, reserve, write_marker
 from . import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK
-from .simulate import DEFAULT_PRESET, add_particle_args, number, particle_from_args, positive
+from .simulate import (
+    DEFAULT_PRESET,
+    add_fabrication_args,
+    add_particle_args,
+    fabrication_from_args,
+    number,
+    particle_from_args,
+    positive,
+)
 
 USAGE = "%(prog)s --experiments FILE --law LAW --fit NAMES --out DIR [particle options]"
 HELP = "fit material constants (and geometry) to a particle's measured k(p)"
@@ -44,6 +59,7 @@ HELP = "fit material constants (and geometry) to a particle's measured k(p)"
 
 def add_args(p: argparse.ArgumentParser) -> None:
     add_particle_args(p)
+    add_fabrication_args(p)
     g = p.add_argument_group("calibration")
     g.add_argument(
         "--experiments",
@@ -112,10 +128,12 @@ def run(args: argparse.Namespace) -> int:
         setup = Setup(args.law, tuple(start_material.constants),
                       kappa_ratio=args.kappa_ratio or start_material.kappa_ratio,
                       friction=args.friction, mesh_size=args.mesh_size, seed=args.seed,
-                      protocol=protocol)  # fmt: skip
+                      protocol=protocol,
+                      fabrication=fabrication_from_args(args, particle))  # fmt: skip
         target = Target(particle, measured.pressure_kpa, measured.k, measured.k_std,
                         label=Path(args.experiments).name)  # fmt: skip
-        parameter_kinds(args.law, len(setup.constants), fit, particle)
+        check_identifiable(setup, fit, parameter_kinds(args.law, len(setup.constants), fit,
+                                                       particle))  # fmt: skip
         reservation = reserve(args.out)
     except (GeometryError, DataError, ValueError, OutputError) as exc:
         return fail(f"{exc}; nothing was written", EXIT_BAD_INPUT)
@@ -163,6 +181,7 @@ def run(args: argparse.Namespace) -> int:
                     "command": "calibrate",
                     "experiments": str(args.experiments),
                     "particle": particle.describe(),
+                    "fabrication": result.fabrication.describe(),
                     "law": args.law,
                     "fit": names,
                     "mesh_size_mm": args.mesh_size,

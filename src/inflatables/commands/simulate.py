@@ -16,6 +16,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from ..estimates import check, estimate
+from ..fabrication import Fabrication
 from ..geometry import GeometryError, TypeI, TypeII
 from ..laws import LAWS, get_law
 from ..material_files import MaterialFileError, find_material
@@ -86,6 +87,16 @@ SCOPED = {
     "kappa_ratio": ("continuum", f"the continuum models (--model {', '.join(LAWS)})"),
     "symmetry": ("continuum", f"the continuum models (--model {', '.join(LAWS)})"),
     "uncertainty": ("continuum", f"the continuum models (--model {', '.join(LAWS)})"),
+    **{
+        name: ("continuum", f"the continuum models (--model {', '.join(LAWS)})")
+        for name in (
+            "seam_width_mm",
+            "seam_modulus_ratio",
+            "inlet_radius_mm",
+            "inlet_depth_mm",
+            "inlet_modulus_ratio",
+        )
+    },  # fmt: skip
     "friction": ("flat", "flat plates (--contact flat; the continuum's default)"),
     "contact_stiffness": ("flat", "flat plates (--contact flat; the continuum's default)"),
 }
@@ -94,6 +105,7 @@ SCOPED = {
 def add_args(p: argparse.ArgumentParser) -> None:
     add_particle_args(p)
     add_model_args(p)
+    add_fabrication_args(p)
 
 
 def add_particle_args(p: argparse.ArgumentParser) -> None:
@@ -134,6 +146,52 @@ def add_particle_args(p: argparse.ArgumentParser) -> None:
         default=None,
         help="thickness of the flat top and bottom walls in mm (default t)",
     )
+    g.add_argument("--fillet-aspect", type=number(low=0.2, high=5.0), default=None,
+                   help="the outer fillet's axial / radial extent: a quarter ellipse r x "
+                   "a r instead of a circular arc (default 1)")  # fmt: skip
+
+
+def add_fabrication_args(p: argparse.ArgumentParser) -> None:
+    """The fabrication features of the continuum model (inflatables.fabrication)."""
+    g = p.add_argument_group("fabrication (continuum model; all off by default)")
+    g.add_argument("--seam-width-mm", type=number("mm", low=0.0), default=None, metavar="MM",
+                   help="the glued joint of the two moulded halves: the band |z| < W/2 "
+                   "(default 0, no seam)")  # fmt: skip
+    g.add_argument("--seam-modulus-ratio", type=number(low=1e-3, high=1e3), default=None,
+                   help="the seam's modulus / the silicone's (default 1)")  # fmt: skip
+    g.add_argument("--inlet-radius-mm", type=number("mm", low=0.0), default=None,
+                   metavar="MM", help="the inlet tube's adhesive patch on the top wall: "
+                   "the disc rho < a (default 0, none; mirrored to the bottom wall by "
+                   "the eighth model)")  # fmt: skip
+    g.add_argument("--inlet-depth-mm", type=positive("mm"), default=None, metavar="MM",
+                   help="the patch's depth below the top face (default the cap "
+                   "thickness)")  # fmt: skip
+    g.add_argument("--inlet-modulus-ratio", type=number(low=1e-3, high=1e3), default=None,
+                   help="the patch's modulus / the silicone's (default 10, an assumption: "
+                   "the paper gives no property of Silpoxy)")  # fmt: skip
+
+
+#: Fabrication options -> the Fabrication fields they set.
+FABRICATION = {"seam_width_mm": "seam_width", "seam_modulus_ratio": "seam_modulus_ratio",
+               "inlet_radius_mm": "inlet_radius", "inlet_depth_mm": "inlet_depth",
+               "inlet_modulus_ratio": "inlet_modulus_ratio"}  # fmt: skip
+
+
+def fabrication_from_args(args: argparse.Namespace, particle) -> Fabrication:
+    """The fabrication the options describe, checked against ``particle``; errors name
+    the option."""
+    given = {f: getattr(args, a) for a, f in FABRICATION.items() if getattr(args, a) is not None}
+    try:
+        fab = Fabrication(**given)
+        fab.check(particle)
+    except ValueError as exc:
+        name = str(exc).split(" = ")[0]
+        flag = next((a for a, f in FABRICATION.items() if f == name), None)
+        if flag is None:
+            raise
+        raise ValueError(f"--{flag.replace('_', '-')}{str(exc)[len(name):].replace(' = ', ' ', 1)}"
+                         ) from None  # fmt: skip
+    return fab
 
 
 def add_model_args(p: argparse.ArgumentParser) -> None:
@@ -329,6 +387,7 @@ FLAGS = {
     "cap thickness": "cap_thickness", "cavity_fillet_radius + pillar_fillet_radius":
     "cavity_fillet", "cavity_fillet_radius": "cavity_fillet",
     "pillar_fillet_radius": "pillar_fillet", "cavity_corner": "cavity_corner",
+    "fillet_aspect": "fillet_aspect",
 }  # fmt: skip
 
 
@@ -337,6 +396,7 @@ def particle_from_args(args: argparse.Namespace):
     common = dict(
         h_over_t=args.h_over_t, thickness=args.t, cavity_fillet_radius=args.cavity_fillet,
         cap_thickness=args.cap_thickness, cavity_corner=args.cavity_corner,
+        fillet_aspect=1.0 if args.fillet_aspect is None else args.fillet_aspect,
     )  # fmt: skip
     try:
         if args.particle == "I":
@@ -389,8 +449,9 @@ def constants_from_args(text: str, law: str) -> tuple[float, ...]:
     return tuple(float(kpa_to_mpa(v)) if u == "MPa" else v for v, u in pairs)
 
 
-def model_from_args(args: argparse.Namespace):
-    """The model the options describe (moduli and constants given in kPa)."""
+def model_from_args(args: argparse.Namespace, particle=None):
+    """The model the options describe (moduli and constants given in kPa), with the
+    fabrication checked against ``particle`` where given."""
     if args.model == "springs":
         return SpringModel(
             a=0.0 if args.a is None else args.a, u_l=args.u_l,
@@ -431,8 +492,11 @@ def model_from_args(args: argparse.Namespace):
         else:
             text = text.split(": ", 1)[-1]
         raise ValueError(f"--constants {args.constants}: {text}") from None
+    fabrication = (fabrication_from_args(args, particle) if particle is not None
+                   else Fabrication())  # fmt: skip
     return ContinuumModel(material=material, contact=contact_from_args(args, "flat"),
-                          symmetry=args.symmetry or "eighth")  # fmt: skip
+                          symmetry=args.symmetry or "eighth",
+                          fabrication=fabrication)  # fmt: skip
 
 
 def _describe(result, args) -> None:
@@ -502,7 +566,7 @@ def run(args: argparse.Namespace) -> int:
         springs = args.model == "springs"
         contact = args.contact or ("rough" if springs else "flat")
         refuse_inapplicable(args, {spec.kind, "springs" if springs else "continuum", contact})
-        model = model_from_args(args)
+        model = model_from_args(args, spec)
         uncertainty = material_uncertainty(args) if args.uncertainty else None
         pressures = pressures_mpa(args.pressures)
         solver = SolverOptions(method=args.solver, force_tol=args.force_tol)

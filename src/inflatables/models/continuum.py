@@ -34,6 +34,7 @@ from ..contracts import (
     StateFields,
     Strains,
 )
+from ..fabrication import Fabrication
 from ..materials import PRESETS, Material
 from ..mesh import Mesh
 from ..terms.hyperelastic import Hyperelastic, hyperelastic
@@ -49,6 +50,8 @@ class ContinuumModel:
     contact: ContactSpec = FlatContact()
     symmetry: str = "eighth"
     order: int = 2
+    #: seam and inlet patch (:mod:`inflatables.fabrication`); default none
+    fabrication: Fabrication = Fabrication()
 
     def __post_init__(self) -> None:
         if self.symmetry not in ("eighth", "full"):
@@ -75,9 +78,12 @@ class ContinuumModel:
         material = {"law": m.law, "constants": list(m.constants),
                     "constant_units": list(m.definition.constant_units(len(m.constants))),
                     "kappa_ratio": m.kappa_ratio, "source": m.source}  # fmt: skip
-        return {"model": self.name, "material": material,
-                "contact": self.contact.describe(), "symmetry": self.symmetry,
-                "order": self.order}  # fmt: skip
+        out = {"model": self.name, "material": material,
+               "contact": self.contact.describe(), "symmetry": self.symmetry,
+               "order": self.order}  # fmt: skip
+        if self.fabrication.describe():  # the ideal particle keeps its cache keys
+            out["fabrication"] = self.fabrication.describe()
+        return out
 
     def build(self, mesh: Mesh, particle: ParticleSpec) -> BuiltContinuumModel:
         if mesh.symmetry != self.symmetry or mesh.order != self.order:
@@ -99,14 +105,16 @@ class ContinuumModel:
         if eighth:
             tol = 1e-9 * float(np.abs(mesh.nodes).max())
             fixed |= np.abs(mesh.nodes) < tol  # x = 0 holds u_x, y = 0 holds u_y, ...
+        scale = self.fabrication.modulus_scale(particle, mesh.nodes, mesh.tets)
         return BuiltContinuumModel(
-            elastic=hyperelastic(mesh, self.material),
+            elastic=hyperelastic(mesh, self.material, modulus_scale=scale),
             contact=self.contact.build(mesh, particle, scales),
             mesh=mesh,
             fixed=fixed if eighth else None,
             force_factor=4.0 if eighth else 1.0,
             volume_factor=8.0 if eighth else 1.0,
             mesh_size=h,
+            fabrication=self.fabrication,
         )
 
 
@@ -121,6 +129,7 @@ class BuiltContinuumModel:
     force_factor: float
     volume_factor: float
     mesh_size: float
+    fabrication: Fabrication = Fabrication()
 
     @property
     def align(self) -> bool:
@@ -169,6 +178,7 @@ class BuiltContinuumModel:
             **self.contact.summary(),
             "symmetry": self.mesh.symmetry,
             "order": self.mesh.order,
+            **({"fabrication": self.fabrication.describe()} if self.fabrication.active else {}),
             "dofs": int(self.mesh.nodes.size - (0 if self.fixed is None else self.fixed.sum())),
         }
 
@@ -184,5 +194,5 @@ class BuiltContinuumModel:
         return (
             f"continuum: {m.law}, {constants}, E = {s['youngs_modulus_kPa']:.1f} kPa, "
             f"K/mu = {m.kappa_ratio:g}, {self.contact.summary_line()}, {s['symmetry']} model, "
-            f"{s['dofs']} DOFs"
+            f"{s['dofs']} DOFs{self.fabrication.summary_line()}"
         )

@@ -281,9 +281,11 @@ def _spectral_fields(x, cells, dn, lam, vec, dw, d2w, gap):
 
 
 @numba.njit(cache=True)
-def _energy_gradient(cells, dn, wq, vol, kappa, w, pp, jq, gq, n_nodes):
-    """Energy and gradient (N, 3) from the isochoric W (M, Q), P, J and G at the points;
-    also the element dilatations theta (M,) and their rates d theta / d x_a (M, n, 3)."""
+def _energy_gradient(cells, dn, wq, vol, scale, kappa, w, pp, jq, gq, n_nodes):
+    """Energy and gradient (N, 3) from the isochoric W (M, Q), P, J and G at the points,
+    each element's isochoric part times ``scale`` (M,) and its volumetric part with the
+    bulk modulus ``kappa`` (M,); also the element dilatations theta (M,) and their rates
+    d theta / d x_a (M, n, 3)."""
     n_cells, n_q, n_nodes_e = dn.shape[0], dn.shape[1], dn.shape[2]
     grad = np.zeros((n_nodes, 3))
     thetas, rates = np.empty(n_cells), np.empty((n_cells, n_nodes_e, 3))
@@ -296,7 +298,8 @@ def _energy_gradient(cells, dn, wq, vol, kappa, w, pp, jq, gq, n_nodes):
         theta = 0.0
         for q in range(n_q):
             p, j, g = pp[e, q], jq[e, q], gq[e, q]
-            energy += wq[e, q] * w[e, q]
+            wiso = scale[e] * wq[e, q]
+            energy += wiso * w[e, q]
             theta += wq[e, q] * j / vol[e]
             for a in range(n_nodes_e):
                 for i in range(3):
@@ -305,12 +308,12 @@ def _energy_gradient(cells, dn, wq, vol, kappa, w, pp, jq, gq, n_nodes):
                     for jj in range(3):
                         sp += p[i, jj] * dn[e, q, a, jj]
                         sg += g[i, jj] * dn[e, q, a, jj]
-                    ge[a, i] += wq[e, q] * sp
+                    ge[a, i] += wiso * sp
                     dtheta[a, i] += wq[e, q] * j * sg / vol[e]
         thetas[e] = theta
         rates[e] = dtheta
-        energy += vol[e] * 0.5 * kappa * (theta - 1.0) ** 2
-        du = vol[e] * kappa * (theta - 1.0)
+        energy += vol[e] * 0.5 * kappa[e] * (theta - 1.0) ** 2
+        du = vol[e] * kappa[e] * (theta - 1.0)
         for a in range(n_nodes_e):
             node = cells[e, a]
             for i in range(3):
@@ -373,11 +376,12 @@ def _dilatation_curvature(x, cells, dn, wq, weights, pa, pb):
 
 
 @numba.njit(cache=True)
-def _pair_blocks(dn, wq, vol, kappa, e, tan, jv, gq, pa, pb, out):
+def _pair_blocks(dn, wq, vol, scale, kappa, e, tan, jv, gq, pa, pb, out):
     """The upper-triangle node-pair blocks (P, 3, 3) of element ``e`` into ``out``, from
-    the isochoric tangents ``tan`` (Q, 3, 3, 3, 3), J (Q,) and G (Q, 3, 3) at its points:
+    the isochoric tangents ``tan`` (Q, 3, 3, 3, 3), J (Q,) and G (Q, 3, 3) at its points
+    (s_e = ``scale[e]``, K_e = ``kappa[e]``):
 
-        sum_q w_q dN_a . A_q . dN_b  +  V_e K dtheta_a dtheta_b^T
+        s_e sum_q w_q dN_a . A_q . dN_b  +  V_e K_e dtheta_a dtheta_b^T
         + U'(theta_e) sum_q w_q J_q (g_a g_b^T - g_b g_a^T),
 
     contracted in stages (dN_a . A first: n 81 products, then P 27) instead of the P 81
@@ -401,6 +405,7 @@ def _pair_blocks(dn, wq, vol, kappa, e, tan, jv, gq, pa, pb, out):
                 gn[q, a, i] = s
                 dtheta[a, i] += w * j * s / vol[e]
         t = tan[q]
+        wiso = scale[e] * w
         for a in range(n_nodes):
             for i in range(3):
                 for k in range(3):
@@ -408,7 +413,7 @@ def _pair_blocks(dn, wq, vol, kappa, e, tan, jv, gq, pa, pb, out):
                         s = 0.0
                         for jj in range(3):
                             s += dn[e, q, a, jj] * t[i, jj, k, ll]
-                        half[a, i, k, ll] = w * s
+                        half[a, i, k, ll] = wiso * s
         for p in range(n_pairs):
             a, b = pa[p], pb[p]
             for i in range(3):
@@ -417,8 +422,8 @@ def _pair_blocks(dn, wq, vol, kappa, e, tan, jv, gq, pa, pb, out):
                     for ll in range(3):
                         s += half[a, i, k, ll] * dn[e, q, b, ll]
                     out[p, i, k] += s
-    du = kappa * (theta - 1.0)  # U'(theta); V_e of V_e U and 1/V_e of theta cancel
-    vk = vol[e] * kappa
+    du = kappa[e] * (theta - 1.0)  # U'(theta); V_e of V_e U and 1/V_e of theta cancel
+    vk = vol[e] * kappa[e]
     for p in range(n_pairs):
         a, b = pa[p], pb[p]
         for i in range(3):
@@ -435,7 +440,7 @@ def _pair_blocks(dn, wq, vol, kappa, e, tan, jv, gq, pa, pb, out):
 
 
 @numba.njit(cache=True, parallel=True)
-def _invariant_hessian(x, cells, dn, wq, vol, kappa, w1, w2, w11, w12, w22, pa, pb, chunks):
+def _invariant_hessian(x, cells, dn, wq, vol, scale, kappa, w1, w2, w11, w12, w22, pa, pb, chunks):
     """Upper-triangle pair blocks (M, P, 3, 3) of a law of the invariants."""
     n_cells, n_q = dn.shape[0], dn.shape[1]
     out = np.empty((n_cells, pa.shape[0], 3, 3))
@@ -452,12 +457,12 @@ def _invariant_hessian(x, cells, dn, wq, vol, kappa, w1, w2, w11, w12, w22, pa, 
                     f, w1[e, q], w2[e, q], w11[e, q], w12[e, q], w22[e, q], True
                 )
                 tan[q], jv[q], gq[q] = t, j, g
-            _pair_blocks(dn, wq, vol, kappa, e, tan, jv, gq, pa, pb, out[e])
+            _pair_blocks(dn, wq, vol, scale, kappa, e, tan, jv, gq, pa, pb, out[e])
     return out
 
 
 @numba.njit(cache=True, parallel=True)
-def _spectral_hessian(x, cells, dn, wq, vol, kappa, lam, vec, dw, d2w, gap, pa, pb, chunks):
+def _spectral_hessian(x, cells, dn, wq, vol, scale, kappa, lam, vec, dw, d2w, gap, pa, pb, chunks):
     """Upper-triangle pair blocks (M, P, 3, 3) of a law of the principal stretches."""
     n_cells, n_q = dn.shape[0], dn.shape[1]
     out = np.empty((n_cells, pa.shape[0], 3, 3))
@@ -474,7 +479,7 @@ def _spectral_hessian(x, cells, dn, wq, vol, kappa, lam, vec, dw, d2w, gap, pa, 
                     f, lam[e, q], vec[e, q], dw[e, q], d2w[e, q], gap, True
                 )
                 tan[q], jv[q], gq[q] = t, j, g
-            _pair_blocks(dn, wq, vol, kappa, e, tan, jv, gq, pa, pb, out[e])
+            _pair_blocks(dn, wq, vol, scale, kappa, e, tan, jv, gq, pa, pb, out[e])
     return out
 
 
@@ -493,6 +498,10 @@ class Hyperelastic:
     wq: np.ndarray  # (M, Q) quadrature weights x det J0, mm^3
     volumes: np.ndarray  # (M,) reference volumes, mm^3
     material: Material
+    #: each element's modulus relative to the material's (M,), or None (all 1): the
+    #: element's whole energy, isochoric and volumetric (K_e = s_e K), is s_e times the
+    #: material's, a heterogeneous silicone (a seam, a glued patch) of one law
+    modulus_scale: np.ndarray | None = None
     #: the dilatations of the last gradient evaluation (a cache keyed by its x)
     _last: dict = field(default_factory=dict, init=False, repr=False)
 
@@ -512,10 +521,31 @@ class Hyperelastic:
         pp, jq, gq = _spectral_fields(x, self.cells, self.dn, lam, vec, dw, d2w, EIGEN_GAP)
         return _points(d.w, lam.shape).sum(axis=-1), pp, jq, gq
 
+    def __post_init__(self) -> None:
+        s = self.modulus_scale
+        if s is not None:
+            s = np.ascontiguousarray(s, dtype=float)
+            if s.shape != self.volumes.shape or not np.all(np.isfinite(s) & (s > 0)):
+                raise ValueError(
+                    f"modulus_scale: one finite factor > 0 per element ({self.volumes.size}) "
+                    f"expected, got shape {s.shape}"
+                )
+            object.__setattr__(self, "modulus_scale", s)
+
+    @cached_property
+    def _element_moduli(self) -> tuple[np.ndarray, np.ndarray]:
+        """(s_e, K_e) per element, as the kernels take them."""
+        s = self.modulus_scale
+        s = np.ones(self.volumes.shape) if s is None else s
+        return s, np.ascontiguousarray(s * self.material.bulk_modulus)
+
     @property
-    def bulk_modulus(self) -> float:
-        """K (MPa) of the volumetric energy V_e K/2 (theta_e - 1)^2."""
-        return self.material.bulk_modulus
+    def bulk_modulus(self) -> float | np.ndarray:
+        """K (MPa) of the volumetric energy V_e K/2 (theta_e - 1)^2: one value, or one
+        per element (M,) where ``modulus_scale`` is set."""
+        if self.modulus_scale is None:
+            return self.material.bulk_modulus
+        return self._element_moduli[1]
 
     def dilatations(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Element mean dilatations theta_e (M,) and d theta_e / d x_a (M, n, 3), 1/mm
@@ -541,7 +571,7 @@ class Hyperelastic:
     def value_and_gradient(self, x: np.ndarray) -> tuple[float, np.ndarray]:
         w, pp, jq, gq = self._fields(x)
         energy, grad, theta, rates = _energy_gradient(
-            self.cells, self.dn, self.wq, self.volumes, self.material.bulk_modulus, w, pp, jq,
+            self.cells, self.dn, self.wq, self.volumes, *self._element_moduli, w, pp, jq,
             gq, self.n_nodes,
         )  # fmt: skip
         self._last["dilatations"] = (x, x.copy(), theta, rates)
@@ -561,7 +591,7 @@ class Hyperelastic:
         x = np.ascontiguousarray(x, dtype=float)
         pa, pb, rows, cols = self._pairs
         law, c = self.material.definition, tuple(self.material.constants)
-        args = (x, self.cells, self.dn, self.wq, self.volumes, self.material.bulk_modulus)
+        args = (x, self.cells, self.dn, self.wq, self.volumes, *self._element_moduli)
         chunks = 4 * numba.get_num_threads()  # scratch arrays are made once per chunk
         if law.kind == "invariants":
             i1, i2 = _invariants(x, self.cells, self.dn)
@@ -577,9 +607,16 @@ class Hyperelastic:
                             fixed_pattern=True)  # fmt: skip
 
 
-def hyperelastic(mesh: Mesh, material: Material, degree: int | None = None) -> Hyperelastic:
-    """The hyperelastic energy of ``mesh`` (4- or 10-node tetrahedra) for ``material``."""
+def hyperelastic(
+    mesh: Mesh,
+    material: Material,
+    degree: int | None = None,
+    modulus_scale: np.ndarray | None = None,
+) -> Hyperelastic:
+    """The hyperelastic energy of ``mesh`` (4- or 10-node tetrahedra) for ``material``,
+    each element's moduli times ``modulus_scale`` (M,) where given."""
     cells = np.ascontiguousarray(mesh.tets)
     degree = degree if degree is not None else (2 if cells.shape[1] == 10 else 1)
     dn, wq = reference_gradients(mesh.nodes, cells, degree)
-    return Hyperelastic(mesh.n_nodes, cells, np.ascontiguousarray(dn), wq, wq.sum(axis=1), material)
+    return Hyperelastic(mesh.n_nodes, cells, np.ascontiguousarray(dn), wq, wq.sum(axis=1),
+                        material, modulus_scale)  # fmt: skip
