@@ -7,8 +7,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from inflatables.geometry import TypeI
 from inflatables.fabrication import Fabrication
+from inflatables.geometry import TypeI
 from inflatables.inverse import (
     Setup,
     Target,

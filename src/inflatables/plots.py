@@ -168,3 +168,27 @@ def plot_band(band, path: Path, title: str = "") -> None:
         fig.suptitle(title, fontsize=9)
     fig.savefig(path, dpi=150)
     plt.close(fig)
+
+
+def plot_study_bands(bands: dict, path: Path, title: str = "") -> None:
+    """k/k0 and R/R0 vs p of a study's cases with the material's band (shaded), one
+    colour per case (``bands``: label -> :class:`~inflatables.propagation.Band`)."""
+    fig, (ax, ax_r) = plt.subplots(1, 2, figsize=(10, 4.2), constrained_layout=True)
+    for i, (label, band) in enumerate(bands.items()):
+        color = plt.cm.tab20(i % 20)
+        p = np.asarray(band.pressure_kpa)
+        for a, mid, lo, hi in (
+            (ax, band.k / band.k[0], band.k_over_k0_low, band.k_over_k0_high),
+            (ax_r, band.radius / band.radius[0], band.radius_ratio_low, band.radius_ratio_high),
+        ):
+            a.fill_between(p, lo, hi, color=color, alpha=0.25, lw=0)
+            a.plot(p, mid, "o-", ms=3, color=color, label=label)
+    for a, name in ((ax, "k / k0"), (ax_r, "R(p) / R")):
+        a.axhline(1.0, color="0.6", lw=0.8, ls=":")
+        _pressure_axis(a)
+        a.set_ylabel(name)
+    ax.legend(ncol=2, fontsize=7)
+    if title:
+        fig.suptitle(title, fontsize=9)
+    fig.savefig(path, dpi=150)
+    plt.close(fig)

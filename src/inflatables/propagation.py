@@ -28,9 +28,10 @@ from .protocol import run_curve
 
 @dataclass(frozen=True, eq=False)
 class Band:
-    """k (N/mm) and R (mm) at each pressure (kPa) with their band from the material.
+    """k (N/mm), R (mm), k/k0 and R/R0 at each pressure (kPa) with their band from the
+    material.
 
-    kind : ``"standard error"`` (k_low = k - std, k_high = k + std) or ``"range"``.
+    kind : ``"standard error"`` (low = value - std, high = value + std) or ``"range"``.
     """
 
     kind: str
@@ -43,6 +44,10 @@ class Band:
     radius_high: np.ndarray
     runs: int
     note: str
+    k_over_k0_low: np.ndarray
+    k_over_k0_high: np.ndarray
+    radius_ratio_low: np.ndarray
+    radius_ratio_high: np.ndarray
 
     def table(self) -> dict[str, np.ndarray]:
         return {
@@ -53,7 +58,99 @@ class Band:
             "radius_mm": self.radius,
             "radius_low_mm": self.radius_low,
             "radius_high_mm": self.radius_high,
+            "k_over_k0_low": self.k_over_k0_low,
+            "k_over_k0_high": self.k_over_k0_high,
+            "R_over_R0_low": self.radius_ratio_low,
+            "R_over_R0_high": self.radius_ratio_high,
         }
+
+
+@dataclass(frozen=True, eq=False)
+class Plan:
+    """The runs a material's uncertainty needs: each run's constants, what it moved
+    (constant ``index`` by ``step``, or to the band's end) and the covariance (first
+    order) or None (a range)."""
+
+    kind: str
+    constants: tuple[tuple[float, ...], ...]
+    index: tuple[int, ...]
+    step: tuple[float, ...]
+    covariance: np.ndarray | None
+    note: str
+
+
+def plan(material, uncertainty: Uncertainty) -> Plan:
+    """The runs of ``material``'s ``uncertainty`` (see the module docstring); ValueError
+    where it gives nothing to propagate."""
+    names = material.definition.constant_names(len(material.constants))
+    theta = np.asarray(material.constants, dtype=float)
+    runs, index, step = [], [], []
+    cov = uncertainty.covariance()
+    if cov is not None and np.any(np.diag(cov) > 0):
+        for j in range(len(theta)):
+            if cov[j, j] > 0:
+                h = 1e-3 * max(abs(theta[j]), np.sqrt(cov[j, j]))
+                shifted = theta.copy()
+                shifted[j] += h
+                runs.append(tuple(map(float, shifted)))
+                index.append(j)
+                step.append(h)
+        return Plan("standard error", tuple(runs), tuple(index), tuple(step), cov,
+                    "+-1 standard deviation, first-order propagation of the constants' "
+                    "covariance")  # fmt: skip
+    if uncertainty.band:
+        for name, (lo, hi) in uncertainty.band.items():
+            j = names.index(name)
+            for end in (lo, hi):
+                if end == theta[j]:
+                    continue
+                shifted = theta.copy()
+                shifted[j] = end
+                runs.append(tuple(map(float, shifted)))
+                index.append(j)
+                step.append(float(end - theta[j]))
+        return Plan("range", tuple(runs), tuple(index), tuple(step), None,
+                    "envelope of the runs at each end of each constant's band (a range "
+                    "between published values, not a confidence interval)")  # fmt: skip
+    raise ValueError(
+        "uncertainty: the material gives neither standard errors nor a band; nothing to propagate"
+    )
+
+
+def band_from_runs(
+    runs_plan: Plan,
+    pressure_kpa: np.ndarray,
+    k0: np.ndarray,
+    r0: np.ndarray,
+    runs: list[tuple[np.ndarray, np.ndarray]],
+) -> Band:
+    """The band from the nominal k0 (N/mm), R0 (mm) and the plan's runs (k, R), each at
+    the same pressures (a run that held fewer pressures shortens the band to them)."""
+    n = min([k0.size, *(k.size for k, _ in runs)])
+    p = np.asarray(pressure_kpa, dtype=float)[:n]
+    nominal = {"k": k0[:n], "r": r0[:n]}
+    nominal["kr"], nominal["rr"] = nominal["k"] / nominal["k"][0], nominal["r"] / nominal["r"][0]
+
+    def quantities(k, r):
+        k, r = np.asarray(k, dtype=float)[:n], np.asarray(r, dtype=float)[:n]
+        return {"k": k, "r": r, "kr": k / k[0], "rr": r / r[0]}
+
+    shifted = [quantities(k, r) for k, r in runs]
+    lo: dict[str, np.ndarray] = {}
+    hi: dict[str, np.ndarray] = {}
+    for q, mid in nominal.items():
+        if runs_plan.covariance is not None:
+            m = len(runs_plan.covariance)
+            jac = np.zeros((n, m))
+            for s, j, h in zip(shifted, runs_plan.index, runs_plan.step, strict=True):
+                jac[:, j] = (s[q] - mid) / h
+            std = np.sqrt(np.maximum(np.einsum("pi,ij,pj->p", jac, runs_plan.covariance, jac), 0))
+            lo[q], hi[q] = mid - std, mid + std
+        else:
+            stack = np.array([mid, *(s[q] for s in shifted)])
+            lo[q], hi[q] = stack.min(axis=0), stack.max(axis=0)
+    return Band(runs_plan.kind, p, nominal["k"], lo["k"], hi["k"], nominal["r"], lo["r"], hi["r"],
+                len(runs), runs_plan.note, lo["kr"], hi["kr"], lo["rr"], hi["rr"])  # fmt: skip
 
 
 def material_band(result, uncertainty: Uncertainty, jobs: int | None = None) -> Band:
@@ -66,48 +163,58 @@ def material_band(result, uncertainty: Uncertainty, jobs: int | None = None) -> 
     curve0 = result.curves[0]
     k0 = np.asarray(curve0.stiffness, dtype=float)
     r0 = np.array([rec.radius for rec in curve0.records])
-    names = material.definition.constant_names(len(material.constants))
-    theta = np.asarray(material.constants, dtype=float)
-
-    def run(constants: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        m = replace(model, material=replace(material, constants=tuple(map(float, constants))))
+    runs_plan = plan(material, uncertainty)
+    runs = []
+    for constants in runs_plan.constants:
+        m = replace(model, material=replace(material, constants=constants))
         c = run_curve(result.particle, m, result.meshes[0], result.protocol, result.solver,
                       jobs=jobs)  # fmt: skip
-        return np.asarray(c.stiffness, dtype=float), np.array([rec.radius for rec in c.records])
+        runs.append((np.asarray(c.stiffness, dtype=float),
+                     np.array([rec.radius for rec in c.records])))  # fmt: skip
+    return band_from_runs(runs_plan, result.pressures_kpa, k0, r0, runs)
 
-    cov = uncertainty.covariance()
-    if cov is not None and np.any(np.diag(cov) > 0):
-        active = [j for j in range(len(theta)) if cov[j, j] > 0]
-        jk, jr = np.zeros((k0.size, len(theta))), np.zeros((r0.size, len(theta)))
-        for j in active:
-            h = 1e-3 * max(abs(theta[j]), np.sqrt(cov[j, j]))
-            shifted = theta.copy()
-            shifted[j] += h
-            k, r = run(shifted)
-            jk[:, j], jr[:, j] = (k - k0) / h, (r - r0) / h
-        k_std = np.sqrt(np.maximum(np.einsum("pi,ij,pj->p", jk, cov, jk), 0.0))
-        r_std = np.sqrt(np.maximum(np.einsum("pi,ij,pj->p", jr, cov, jr), 0.0))
-        return Band("standard error", result.pressures_kpa, k0, k0 - k_std, k0 + k_std, r0,
-                    r0 - r_std, r0 + r_std, len(active),
-                    "+-1 standard deviation, first-order propagation of the constants' "
-                    "covariance")  # fmt: skip
-    if uncertainty.band:
-        ks, rs = [k0], [r0]
-        for name, (lo, hi) in uncertainty.band.items():
-            j = names.index(name)
-            for end in (lo, hi):
-                if end == theta[j]:
-                    continue
-                shifted = theta.copy()
-                shifted[j] = end
-                k, r = run(shifted)
-                ks.append(k)
-                rs.append(r)
-        K, R = np.array(ks), np.array(rs)
-        return Band("range", result.pressures_kpa, k0, K.min(0), K.max(0), r0, R.min(0),
-                    R.max(0), len(ks) - 1,
-                    "envelope of the runs at each end of each constant's band (a range "
-                    "between published values, not a confidence interval)")  # fmt: skip
-    raise ValueError(
-        "uncertainty: the material gives neither standard errors nor a band; nothing to propagate"
-    )
+
+# -- a study's cases with the material's band ----------------------------------------------
+
+
+def with_material(case, material):
+    """``case`` (a :class:`~inflatables.study.Case`) with ``material`` in its continuum
+    model; a case of another model (the spring network) is returned as it is."""
+    model = case.model
+    if getattr(model, "material", None) is None:
+        return case
+    return replace(case, model=replace(model, material=material))
+
+
+def band_cases(case, runs_plan: Plan) -> list:
+    """The cases of ``runs_plan`` for one continuum ``case``: the same particle, mesh,
+    protocol and solver with each run's constants (cached as any case; labelled
+    ``LABEL [band i/n: NAME = VALUE]``). Empty for a case without a material."""
+    model = case.model
+    material = getattr(model, "material", None)
+    if material is None:
+        return []
+    names = material.definition.constant_names(len(material.constants))
+    units = material.definition.constant_units(len(material.constants))
+    out = []
+    for i, (constants, j) in enumerate(zip(runs_plan.constants, runs_plan.index, strict=True)):
+        value = constants[j] * 1e3 if units[j] == "MPa" else constants[j]
+        unit = " kPa" if units[j] == "MPa" else ""
+        n = len(runs_plan.constants)
+        label = f"{case.label} [band {i + 1}/{n}: {names[j]} = {value:.5g}{unit}]"
+        moved = replace(model, material=replace(material, constants=constants))
+        out.append(replace(case, model=moved, label=label))
+    return out
+
+
+def band_of_results(runs_plan: Plan, nominal: dict, runs: list[dict]) -> Band:
+    """The band of a study case from its result and its band cases' results (the study
+    cache's dicts, each with a ``table``)."""
+
+    def arrays(r):
+        t = r["table"]
+        return np.asarray(t["k_N_per_mm"], dtype=float), np.asarray(t["radius_mm"], dtype=float)
+
+    k0, r0 = arrays(nominal)
+    return band_from_runs(runs_plan, np.asarray(nominal["table"]["pressure_kPa"]), k0, r0,
+                          [arrays(r) for r in runs])  # fmt: skip

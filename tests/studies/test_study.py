@@ -10,6 +10,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from inflatables.geometry import TypeI
 from inflatables.models.network import SpringModel
@@ -204,3 +205,51 @@ def test_a_study_says_what_it_will_compute_and_how_long(tmp_path, monkeypatch, c
     assert "estimate: 2 cases, 2 to compute (0 cached), about" in err
     assert main(["study", "tiny", "--out", str(tmp_path / "tiny")]) == 0
     assert "2 cases, 0 to compute (2 cached)" in capsys.readouterr().err
+
+
+def test_a_study_with_a_fitted_material_reports_its_band(tmp_path, monkeypatch, capsys):
+    """`inflatables study NAME --material FILE --uncertainty`: the continuum case runs
+    with the file's material and one more cached case per fitted constant; k0 is
+    proportional to C10, so a 10% standard error on C10 is a 10% band on k0 (first
+    order), and k/k0 at 0 is 1 with no band. The spring network keeps its own."""
+    import csv
+
+    from inflatables import studies
+    from inflatables.cli import main
+    from inflatables.material_files import MaterialFile, Uncertainty, write_material
+    from inflatables.materials import Material
+    from inflatables.models.continuum import ContinuumModel
+
+    continuum = Case(TypeI.from_ratios(r_over_t=0.0), ContinuumModel(), (0.0, 1.724),
+                     mesh_size=3.0, protocol=(("closure", 0.7),),
+                     label="rt0 continuum")  # fmt: skip
+    monkeypatch.setitem(
+        studies.STUDIES, "banded",
+        studies.Study("banded", "banded", lambda quick, trials: [continuum, small_cases()[0]]),
+    )  # fmt: skip
+    material = tmp_path / "fitted.json"
+    write_material(material, MaterialFile("fitted", Material("neo-hookean", (0.03,)),
+                                          Uncertainty(standard_errors=(0.003,))))  # fmt: skip
+    out = tmp_path / "banded"
+    code = main(["study", "banded", "--material", str(material), "--uncertainty",
+                 "--out", str(out), "--quiet"])  # fmt: skip
+    assert code == 0
+    with open(out / "uncertainty.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert {r["case"] for r in rows} == {"rt0 continuum"}
+    k, high = float(rows[0]["k_N_per_mm"]), float(rows[0]["k_high_N_per_mm"])
+    assert high / k - 1 == pytest.approx(0.1, rel=1e-3)
+    assert float(rows[0]["k_over_k0_high"]) == pytest.approx(1.0, abs=1e-12)
+    assert float(rows[1]["k_over_k0_low"]) < float(rows[1]["k_over_k0_high"])
+    with open(out / "cases.csv") as fh:
+        cases = list(csv.DictReader(fh))
+    assert [c["case"] for c in cases] == [
+        "rt0 continuum", "r/t=0.0 a=0.0", "rt0 continuum [band 1/1: C10 = 30.03 kPa]"
+    ]  # fmt: skip
+    inputs = json.loads((out / "inputs.json").read_text())
+    assert inputs["cases"][0]["model"]["material"]["law"] == "neo-hookean"
+    assert inputs["cases"][1]["model"]["model"].startswith("springs")
+    assert (out / "k_band.png").stat().st_size > 10_000
+    assert "first-order propagation of the constants" in (out / "report.html").read_text()
+    assert main(["study", "banded", "--uncertainty", "--out", str(tmp_path / "x")]) == 2
+    assert "--uncertainty: give --material" in capsys.readouterr().err

@@ -55,6 +55,15 @@ def add_run_args(p: argparse.ArgumentParser) -> None:
         action="store_true",
         help="recompute the cases cached as failures (the results stay cached)",
     )
+    p.add_argument("--material", default=None, metavar="PRESET|FILE",
+                   help="run the study's continuum cases with this material (a preset or a "
+                   "material file: material fit, calibrate); the spring networks keep "
+                   "theirs")  # fmt: skip
+    p.add_argument("--uncertainty", action="store_true",
+                   help="with --material: also run its uncertainty into every continuum "
+                   "case's k(p) and R(p) (first order through a fitted file's covariance, "
+                   "or the envelope of a preset's band; the extra cases are cached as "
+                   "any): uncertainty.csv and k_band.png")  # fmt: skip
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--quiet", action="store_true", help="no progress bar or table")
 
@@ -75,7 +84,9 @@ def command_line(name: str, args: argparse.Namespace) -> str:
     """The command that reproduces this run."""
     words = [f"inflatables study {name}", "--quick" if args.quick else "",
              f"--experiments {args.experiments}" if args.experiments else "",
-             f"--jobs {args.jobs}", f"--trials {args.trials}" if args.trials else ""]  # fmt: skip
+             f"--jobs {args.jobs}", f"--trials {args.trials}" if args.trials else "",
+             f"--material {args.material}" if getattr(args, "material", None) else "",
+             "--uncertainty" if getattr(args, "uncertainty", False) else ""]  # fmt: skip
     return " ".join(w for w in words if w)
 
 
@@ -94,31 +105,37 @@ def run_named(study: Study, args: argparse.Namespace, prog: str) -> int:
             )
         measured = study.measurements(Path(args.experiments)) if args.experiments else None
         cases = study.cases(args.quick, args.trials)
+        cases, bands = _with_material(cases, args)
         out = Path(args.out)
         cache = check_cache_folder(args.cache or out.with_name(out.name + ".cache"))
         reservation = reserve(out)
     except (ValueError, OutputError, DataError) as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    every = cases + [c for _, extra in bands.values() for c in extra]
     with reservation:
-        cached = in_cache(cases, cache, args.retry_failed)
+        cached = in_cache(every, cache, args.retry_failed)
         if not args.quiet:
-            _print_estimate(cases, cached, args.jobs)
+            _print_estimate(every, cached, args.jobs)
         try:
-            results = run_study(cases, cache, jobs=args.jobs, progress=not args.quiet,
+            results = run_study(every, cache, jobs=args.jobs, progress=not args.quiet,
                                 retry_failed=args.retry_failed)  # fmt: skip
         except Exception as exc:  # an unexpected error: report it, keep the finished cases
             print(f"{prog}: error: {exc}; finished cases are cached in {cache}",
                   file=sys.stderr)  # fmt: skip
             return EXIT_FAILED
         failed = [r for r in results if "failed" in r]
+        found = _bands(cases, results, bands)
         report = None
 
         def write(tmp: Path) -> None:
             nonlocal report
-            run = StudyRun(tmp, cases, results, cached, measured, args.quick, args.trials)
+            n = len(cases)
+            run = StudyRun(tmp, cases, results[:n], cached[:n], measured, args.quick,
+                           args.trials)  # fmt: skip
             report = study.write(run)
-            _write_common(tmp, study, args, run, report, cache, start)
+            everything = StudyRun(tmp, every, results, cached, measured, args.quick, args.trials)
+            _write_common(tmp, study, args, everything, report, cache, start, found)
 
         try:
             reservation.publish(write)
@@ -129,12 +146,14 @@ def run_named(study: Study, args: argparse.Namespace, prog: str) -> int:
     if not args.quiet:
         if report.printed:
             print(report.printed)
+        if found:
+            print(_band_text(found))
         print(
-            f"wrote {out}/report.html ({len(cases)} cases: {sum(cached)} from the cache, "
-            f"{len(cases) - sum(cached)} computed) in {time.perf_counter() - start:.1f} s"
+            f"wrote {out}/report.html ({len(every)} cases: {sum(cached)} from the cache, "
+            f"{len(every) - sum(cached)} computed) in {time.perf_counter() - start:.1f} s"
         )
     if failed:
-        print(f"{prog}: {len(failed)} of {len(cases)} cases gave no result (listed in "
+        print(f"{prog}: {len(failed)} of {len(every)} cases gave no result (listed in "
               "failed.csv and the report):", file=sys.stderr)  # fmt: skip
         for r in failed:
             print(f"  {r['label']}: {r['failed'][:300]}", file=sys.stderr)
@@ -152,8 +171,77 @@ def _print_estimate(cases, cached: list[bool], jobs: int) -> None:
           f"cached), about {duration(seconds)} with --jobs {jobs}", file=sys.stderr)  # fmt: skip
 
 
+def _with_material(cases, args) -> tuple[list, dict]:
+    """The cases with ``--material`` in their continuum models, and with
+    ``--uncertainty`` the band cases of each: index -> (plan, band cases)."""
+    from ..material_files import MaterialFileError, find_material
+    from ..propagation import band_cases, plan, with_material
+
+    material = getattr(args, "material", None)
+    if getattr(args, "uncertainty", False) and material is None:
+        raise ValueError("--uncertainty: give --material PRESET|FILE, the material whose "
+                         "uncertainty to propagate")  # fmt: skip
+    if material is None:
+        return cases, {}
+    try:
+        entry = find_material(material)
+    except MaterialFileError as exc:
+        raise ValueError(f"--material {material}: {exc}") from None
+    cases = [with_material(c, entry.material) for c in cases]
+    if not any(getattr(c.model, "material", None) is not None for c in cases):
+        raise ValueError(f"--material {material}: this study has no continuum case")
+    if not args.uncertainty:
+        return cases, {}
+    try:
+        runs_plan = plan(entry.material, entry.uncertainty)
+    except ValueError as exc:
+        raise ValueError(f"--uncertainty: --material {material}: {exc}") from None
+    bands = {}
+    for i, c in enumerate(cases):
+        extra = band_cases(c, runs_plan)
+        if extra:
+            bands[i] = (runs_plan, extra)
+    return cases, bands
+
+
+def _bands(cases, results: list[dict], bands: dict) -> dict:
+    """label -> Band of every case whose run and band runs all have a result."""
+    from ..propagation import band_of_results
+
+    out = {}
+    start = len(cases)
+    for i, (runs_plan, extra) in bands.items():
+        runs = results[start : start + len(extra)]
+        start += len(extra)
+        if "failed" in results[i] or any("failed" in r for r in runs):
+            continue  # listed in failed.csv
+        out[results[i]["label"]] = band_of_results(runs_plan, results[i], runs)
+    return out
+
+
+def _band_rows(found: dict) -> dict:
+    """uncertainty.csv: per case and pressure, k, k/k0 and R/R0 with their band."""
+    rows: dict[str, list] = {"case": []}
+    for label, band in found.items():
+        table = band.table()
+        n = len(table["pressure_kPa"])
+        rows["case"] += [label] * n
+        for name, values in table.items():
+            rows.setdefault(name, []).extend(float(v) for v in values)
+    return rows
+
+
+def _band_text(found: dict) -> str:
+    lines = [f"material band ({next(iter(found.values())).note}):",
+             f"  {'case':24s} {'p_max kPa':>9s} {'k/k0':>7s} {'low':>7s} {'high':>7s}"]  # fmt: skip
+    for label, b in found.items():
+        lines.append(f"  {label:24s} {b.pressure_kpa[-1]:9.3f} {b.k[-1] / b.k[0]:7.3f} "
+                     f"{b.k_over_k0_low[-1]:7.3f} {b.k_over_k0_high[-1]:7.3f}")  # fmt: skip
+    return "\n".join(lines)
+
+
 def _write_common(tmp: Path, study: Study, args, run: StudyRun, report, cache: Path,
-                  start: float) -> None:  # fmt: skip
+                  start: float, found: dict | None = None) -> None:  # fmt: skip
     from ..report import Section, write_report
     from ..studies import case_rows
 
@@ -174,7 +262,22 @@ def _write_common(tmp: Path, study: Study, args, run: StudyRun, report, cache: P
     }
     sections = ([Section("Cases without a result", tables=[("failed.csv", failures)])]
                 if failed else [])  # fmt: skip
-    sections += report.sections + [
+    sections += report.sections
+    if found:
+        from ..plots import plot_study_bands
+
+        band_table = _band_rows(found)
+        write_table(tmp / "uncertainty.csv", band_table)
+        plot_study_bands(found, tmp / "k_band.png", title=f"material {args.material}")
+        note = next(iter(found.values())).note
+        sections.append(Section(
+            "The material's uncertainty",
+            f"Each continuum case with the material {args.material}: {note}. The extra "
+            "runs are cases of their own (in cases.csv, labelled [band ...]).",
+            tables=[("uncertainty.csv", band_table)],
+            figures=[(tmp / "k_band.png", "k/k0 and R/R0 vs p with the material's band.")],
+        ))  # fmt: skip
+    sections += [
         Section("Cases", "Inputs, wall time (one process each) and whether each case was "
                 "computed in this run or read from the cache.", tables=[("cases.csv", cases_table)])
     ]  # fmt: skip
@@ -182,6 +285,8 @@ def _write_common(tmp: Path, study: Study, args, run: StudyRun, report, cache: P
     write_marker(tmp, {
         "tool": "inflatables", "version": __version__, "command": "study", "study": study.name,
         "quick": args.quick, "trials": args.trials, "experiments": args.experiments,
+        "material": getattr(args, "material", None),
+        "uncertainty": bool(getattr(args, "uncertainty", False)),
         "cache": str(cache), "cases": [r["inputs"] for r in run.results],
         "case_wall_time_s": [r["wall_time_s"] for r in run.results], "cached": run.cached,
         "wall_time_s": wall,
