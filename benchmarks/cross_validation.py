@@ -56,6 +56,8 @@ def main() -> None:
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--save", default=None)
     parser.add_argument("--figure", default=None)
+    parser.add_argument("--max-runs", type=int, default=80)
+    parser.add_argument("--verbose", action="store_true", help="print every forward run")
     parser.add_argument(
         "--seam-width-mm",
         type=float,
@@ -78,7 +80,9 @@ def main() -> None:
     with ProcessPoolExecutor(args.jobs, mp_context=ctx, initializer=_worker_init) as pool:
         for rt in only:
             t0 = time.perf_counter()
-            cal = calibrate([targets[rt]], setup, fit, executor=pool, max_runs=80)
+            cal = calibrate([targets[rt]], setup, fit, executor=pool, max_runs=args.max_runs,
+                            progress=(lambda line: print("   ", line, flush=True))
+                            if args.verbose else None)  # fmt: skip
             wall = time.perf_counter() - t0
             shown = ", ".join(
                 f"{n} = {v * 1e3 if u == 'MPa' else v:.4g} +- {s * 1e3 if u == 'MPa' else s:.2g}"

@@ -14,6 +14,7 @@ import sys
 from . import __version__
 from .commands import analyze as analyze_command
 from .commands import calibrate as calibrate_command
+from .commands import export as export_command
 from .commands import material as material_command
 from .commands import reproduce as reproduce_command
 from .commands import simulate as simulate_command
@@ -26,6 +27,7 @@ COMMANDS = {
     "reproduce": reproduce_command,
     "material": material_command,
     "calibrate": calibrate_command,
+    "export": export_command,
 }
 
 

@@ -65,6 +65,36 @@ def test_iteration_limit_is_reported_not_hidden(rng):
             result.require()
 
 
+class Runaway:
+    """E = sum |x|^2 / 2 - x^4 / 4 per coordinate: unbounded below past |x| = 1."""
+
+    def value(self, x):
+        return float(np.sum(0.5 * x**2 - 0.25 * x**4))
+
+    def value_and_gradient(self, x):
+        return self.value(x), x - x**3
+
+    def hessian(self, x, definite=False):
+        idx = np.arange(len(x))
+        return BlockHessian(len(x), idx, idx, np.einsum("ni,ij->nij", 1 - 3 * x**2, np.eye(3)))
+
+
+def test_fire_stops_a_runaway_before_it_overflows():
+    """Past the barrier the energy falls without bound (a pressure past a limit point):
+    FIRE reports a divergence, with the last finite state, and no numpy overflow."""
+    import warnings
+
+    x0 = np.full((4, 3), 1.2)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # an overflow would raise here
+        result = fire_minimize(Runaway(), x0, 1e-10, max_steps=100_000)
+    assert not result.converged and "diverged" in result.message
+    assert np.all(np.isfinite(result.x)) and np.abs(result.x - x0).max() <= 10 * 1.0
+    assert result.iterations < 100_000
+    with pytest.raises(ConvergenceError):
+        result.require()
+
+
 def test_cholesky_reports_indefinite_matrices():
     idx = np.arange(2)
     blocks = np.array([np.eye(3), -np.eye(3)])

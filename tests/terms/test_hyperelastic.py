@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -109,3 +111,15 @@ def test_a_uniform_modulus_scale_scales_energy_gradient_and_hessian(p2_block, rn
     assert abs(h2 - 2.5 * h0).max() < 1e-12 * abs(h2).max()
     with pytest.raises(ValueError, match="modulus_scale"):
         hyperelastic(p2_block, material, modulus_scale=np.zeros(p2_block.tets.shape[0]))
+
+
+@pytest.mark.parametrize("material", LAWS[::2], ids=lambda m: m.law)
+def test_the_i1_kernel_gives_the_general_kernels_blocks(p2_block, rng, material):
+    """Laws of I1bar alone (neo-Hookean, Yeoh) take their own Hessian kernel (no tangent
+    formed); its blocks are the general kernel's to round-off, heterogeneous moduli too."""
+    scale = rng.uniform(0.5, 2.0, p2_block.tets.shape[0])
+    fast = hyperelastic(p2_block, material, modulus_scale=scale)
+    general = replace(fast, i1_kernel=False)
+    x = p2_block.nodes * [1.1, 0.95, 1.02] + 0.005 * rng.standard_normal(p2_block.nodes.shape)
+    b_fast, b_general = fast.hessian(x).blocks, general.hessian(x).blocks
+    assert np.abs(b_fast - b_general).max() < 1e-13 * np.abs(b_general).max()

@@ -25,6 +25,9 @@ import numpy as np
 from ..contracts import EnergyTerm
 from .result import MinimizeResult, max_node_force, stop_reason
 
+#: Largest travel of a node, in units of the body's size, before FIRE calls it a runaway.
+RUNAWAY = 10.0
+
 
 @dataclass(frozen=True)
 class FireParams:
@@ -115,10 +118,17 @@ def fire_minimize(
     The result has ``converged=False`` if ``max_steps`` or ``max_time`` (s) ran out.
     """
     start = time.perf_counter()
-    state = fire_init(energy, np.array(x0, dtype=float), params, fixed)
+    x0 = np.array(x0, dtype=float)
+    state = fire_init(energy, x0, params, fixed)
     dt_max = params.dt_max_factor * state.dt
     steps, message = 0, "converged"
     fmax = max_node_force(state.force)
+    # A runaway (an energy unbounded below, e.g. a pressure past a limit point) is
+    # stopped before it overflows: no node may travel more than RUNAWAY x the body's size
+    # (lengths in mm; a body smaller than 1 mm counts as 1 mm).
+    size = float(np.ptp(x0, axis=0).max()) if x0.size else 0.0
+    reach = RUNAWAY * max(size, 1.0)
+    previous, diverged = state, False
     while fmax >= force_tol:
         reason = stop_reason(fmax, steps, max_steps, start, max_time, "max_steps")
         if reason:
@@ -127,15 +137,26 @@ def fire_minimize(
         state = fire_step(energy, state, params, dt_max, fixed)
         steps += 1
         fmax = max_node_force(state.force)
+        travel = float(np.abs(state.x - x0).max())
+        if not (np.isfinite(fmax) and np.isfinite(state.energy) and travel <= reach):
+            message = (
+                f"diverged after {steps} steps: "
+                + ("a node travelled more than "
+                   f"{RUNAWAY:g} x the body's size" if np.isfinite(travel) else "non-finite state")
+                + " (an energy unbounded below: a pressure past a limit point?)"
+            )  # fmt: skip
+            state, fmax, diverged = previous, max_node_force(previous.force), True
+            break
+        previous = state
     return MinimizeResult(
         x=state.x,
         energy=state.energy,
         max_force=fmax,
         force_tol=force_tol,
         iterations=steps,
-        converged=fmax < force_tol,
+        converged=fmax < force_tol and not diverged,
         wall_time=time.perf_counter() - start,
         method="fire",
-        message="converged" if fmax < force_tol else message,
+        message="converged" if fmax < force_tol and not diverged else message,
         stats={"dt_final": state.dt},
     )

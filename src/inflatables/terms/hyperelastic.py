@@ -24,8 +24,14 @@ The computation runs in stages, so that no kernel knows which law it serves:
 
 For the Hessian, stages 3 and 4 are fused per element (the tangent of each point is
 contracted with the shape gradients at once, never stored) and only the upper triangle
-of each element's node pairs is formed (a ``half`` BlockHessian: its mirror is implied);
-that kernel runs the elements in parallel threads (numba ``prange``).
+of each element's node pairs is formed (a ``half`` BlockHessian: its mirror is implied).
+A law of I1bar alone (neo-Hookean, Yeoh: W_2 = 0) takes a kernel that never forms the
+tangent (:func:`_i1_blocks`: outer products of F dN_a and F^-T dN_a). The kernels and
+the kinematic stages run the elements in parallel threads (numba ``prange``).
+
+Each element's energy may be scaled by a modulus factor s_e (``modulus_scale``: a seam
+or a glued patch of :mod:`inflatables.fabrication`); its volumetric part then uses
+K_e = s_e K, and ``bulk_modulus`` is per element.
 
 Energies in N*mm, positions in mm. Kernels are numba-compiled loops over elements.
 """
@@ -94,13 +100,13 @@ def _gradient_at(x, cells, dn, e, q, f):
                 f[i, jj] += xa[i] * dn[e, q, a, jj]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, parallel=True)
 def _invariants(x, cells, dn):
-    """I1bar, I2bar (M, Q) at every quadrature point."""
+    """I1bar, I2bar (M, Q) at every quadrature point (elements in parallel threads)."""
     n_cells, n_q = dn.shape[0], dn.shape[1]
     i1b, i2b = np.empty((n_cells, n_q)), np.empty((n_cells, n_q))
-    f = np.empty((3, 3))
-    for e in range(n_cells):
+    for e in numba.prange(n_cells):
+        f = np.empty((3, 3))
         for q in range(n_q):
             _gradient_at(x, cells, dn, e, q, f)
             j, _, i1, i2, _, _ = _kinematics(f)
@@ -109,15 +115,15 @@ def _invariants(x, cells, dn):
     return i1b, i2b
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, parallel=True)
 def _principal(x, cells, dn):
     """Isochoric principal stretches (M, Q, 3) and the eigenvectors of Cbar (M, Q, 3, 3),
     as columns. An inverted point (J <= 0) gets NaN stretches, so that its energy is NaN
     and a line search rejects the step, as with the invariant laws."""
     n_cells, n_q = dn.shape[0], dn.shape[1]
     lam, vec = np.empty((n_cells, n_q, 3)), np.empty((n_cells, n_q, 3, 3))
-    f = np.empty((3, 3))
-    for e in range(n_cells):
+    for e in numba.prange(n_cells):
+        f = np.empty((3, 3))
         for q in range(n_q):
             _gradient_at(x, cells, dn, e, q, f)
             j, _, _, _, c, _ = _kinematics(f)
@@ -182,14 +188,14 @@ def _invariant_point(f, w1, w2, w11, w12, w22, tangent):
     return p, tan, j, g
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, parallel=True)
 def _invariant_fields(x, cells, dn, w1, w2, w11, w12, w22):
     """P (M, Q, 3, 3), J (M, Q), G (M, Q, 3, 3) of a law of the invariants."""
     n_cells, n_q = dn.shape[0], dn.shape[1]
     pp = np.empty((n_cells, n_q, 3, 3))
     jj, gg = np.empty((n_cells, n_q)), np.empty((n_cells, n_q, 3, 3))
-    f = np.empty((3, 3))
-    for e in range(n_cells):
+    for e in numba.prange(n_cells):
+        f = np.empty((3, 3))
         for q in range(n_q):
             _gradient_at(x, cells, dn, e, q, f)
             p, _, j, g = _invariant_point(
@@ -262,14 +268,14 @@ def _spectral_point(f, lam, vec, dw, d2w, gap, tangent):
     return p, tan, j, g
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, parallel=True)
 def _spectral_fields(x, cells, dn, lam, vec, dw, d2w, gap):
     """As :func:`_invariant_fields`, for a law of the principal stretches."""
     n_cells, n_q = dn.shape[0], dn.shape[1]
     pp = np.empty((n_cells, n_q, 3, 3))
     jj, gg = np.empty((n_cells, n_q)), np.empty((n_cells, n_q, 3, 3))
-    f = np.empty((3, 3))
-    for e in range(n_cells):
+    for e in numba.prange(n_cells):
+        f = np.empty((3, 3))
         for q in range(n_q):
             _gradient_at(x, cells, dn, e, q, f)
             p, _, j, g = _spectral_point(f, lam[e, q], vec[e, q], dw[e, q], d2w[e, q], gap, False)
@@ -321,14 +327,14 @@ def _energy_gradient(cells, dn, wq, vol, scale, kappa, w, pp, jq, gq, n_nodes):
     return energy, grad, thetas, rates
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, parallel=True)
 def _dilatations(x, cells, dn, wq, vol):
     """theta_e = (1/V_e) sum_q w_q J_q (M,) and d theta_e / d x_a = (1/V_e) sum_q w_q J_q
     G_q dN_a (M, n, 3)."""
     n_cells, n_q, n_nodes = dn.shape[0], dn.shape[1], dn.shape[2]
     theta, rates = np.zeros(n_cells), np.zeros((n_cells, n_nodes, 3))
-    f = np.empty((3, 3))
-    for e in range(n_cells):
+    for e in numba.prange(n_cells):
+        f = np.empty((3, 3))
         for q in range(n_q):
             _gradient_at(x, cells, dn, e, q, f)
             j, g, _, _, _, _ = _kinematics(f)
@@ -343,15 +349,15 @@ def _dilatations(x, cells, dn, wq, vol):
     return theta, rates
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, parallel=True)
 def _dilatation_curvature(x, cells, dn, wq, weights, pa, pb):
     """Upper-triangle pair blocks (M, P, 3, 3) of weights_e d2(V_e theta_e)/dx dx =
     weights_e sum_q w_q J_q (g_a g_b^T - g_b g_a^T)_{ik}, g_a = G_q dN_a."""
     n_cells, n_q, n_nodes = dn.shape[0], dn.shape[1], dn.shape[2]
     out = np.zeros((n_cells, pa.shape[0], 3, 3))
-    f = np.empty((3, 3))
-    gn = np.empty((n_nodes, 3))
-    for e in range(n_cells):
+    for e in numba.prange(n_cells):
+        f = np.empty((3, 3))
+        gn = np.empty((n_nodes, 3))
         if weights[e] == 0.0:
             continue
         for q in range(n_q):
@@ -461,6 +467,93 @@ def _invariant_hessian(x, cells, dn, wq, vol, scale, kappa, w1, w2, w11, w12, w2
     return out
 
 
+@numba.njit(cache=True)
+def _i1_blocks(x, cells, dn, wq, vol, scale, kappa, w1, w11, e, f, fn, gn, vn, pa, pb, out):
+    """The upper-triangle pair blocks (P, 3, 3) of element ``e`` for a law of I1bar alone
+    (neo-Hookean, Yeoh: W_2 = W_12 = W_22 = 0), without forming the tangent A_q.
+
+    With f_a = F dN_a, g_a = F^-T dN_a and v_a = 2 f_a - 2/3 I1 g_a at each point, the
+    isochoric block dN_a . A . dN_b of W(I1bar) is, by the chain rule of
+    :func:`_invariant_point`,
+
+        J^(-4/3) W_11 v_a v_b^T + J^(-2/3) W_1 [ -4/3 (f_a g_b^T + g_a f_b^T)
+        + 4/9 I1 g_a g_b^T + 2/3 I1 g_b g_a^T + 2 (dN_a . dN_b) I ],
+
+    five outer products of 3-vectors per pair and point (the volumetric geometric term
+    U' J (g_a g_b^T - g_b g_a^T) joins the two g-g products, so the kinematics of every
+    point come first): the same blocks as :func:`_pair_blocks` to round-off."""
+    n_q, n_nodes = dn.shape[1], dn.shape[2]
+    dtheta = np.zeros((n_nodes, 3))
+    theta = 0.0
+    jq = np.empty(n_q)
+    i1q = np.empty(n_q)
+    for q in range(n_q):  # kinematics first: U'(theta) enters every point's coefficients
+        _gradient_at(x, cells, dn, e, q, f)
+        j, g, i1, _, _, _ = _kinematics(f)
+        jq[q], i1q[q] = j, i1
+        theta += wq[e, q] * j / vol[e]
+        for a in range(n_nodes):
+            for i in range(3):
+                sf = 0.0
+                sg = 0.0
+                for jj in range(3):
+                    sf += f[i, jj] * dn[e, q, a, jj]
+                    sg += g[i, jj] * dn[e, q, a, jj]
+                fn[q, a, i] = sf
+                gn[q, a, i] = sg
+                vn[q, a, i] = 2.0 * sf - (2.0 / 3.0) * i1 * sg
+                dtheta[a, i] += wq[e, q] * j * sg / vol[e]
+    du = kappa[e] * (theta - 1.0)  # U'(theta); V_e of V_e U and 1/V_e of theta cancel
+    vk = vol[e] * kappa[e]
+    for p in range(pa.shape[0]):
+        a, b = pa[p], pb[p]
+        for i in range(3):
+            for k in range(3):
+                out[p, i, k] = vk * dtheta[a, i] * dtheta[b, k]
+    for q in range(n_q):
+        aa = jq[q] ** (-2.0 / 3.0)
+        wiso = scale[e] * wq[e, q]
+        geo = du * wq[e, q] * jq[q]
+        c1 = wiso * w1[e, q] * aa
+        c_v = wiso * w11[e, q] * aa * aa  # of v_a v_b^T
+        c_fg = -(4.0 / 3.0) * c1  # of f_a g_b^T + g_a f_b^T
+        c_gg = (4.0 / 9.0) * i1q[q] * c1 + geo  # of g_a g_b^T
+        c_gt = (2.0 / 3.0) * i1q[q] * c1 - geo  # of g_b g_a^T
+        c_dot = 2.0 * c1  # of (dN_a . dN_b) I
+        for p in range(pa.shape[0]):
+            a, b = pa[p], pb[p]
+            dot = 0.0
+            for jj in range(3):
+                dot += dn[e, q, a, jj] * dn[e, q, b, jj]
+            for i in range(3):
+                va, fa, ga, gbi = vn[q, a, i], fn[q, a, i], gn[q, a, i], gn[q, b, i]
+                for k in range(3):
+                    out[p, i, k] += (
+                        c_v * va * vn[q, b, k]
+                        + c_fg * (fa * gn[q, b, k] + ga * fn[q, b, k])
+                        + c_gg * ga * gn[q, b, k]
+                        + c_gt * gbi * gn[q, a, k]
+                    )
+                out[p, i, i] += c_dot * dot
+
+
+@numba.njit(cache=True, parallel=True)
+def _i1_hessian(x, cells, dn, wq, vol, scale, kappa, w1, w11, pa, pb, chunks):
+    """Upper-triangle pair blocks (M, P, 3, 3) of a law of I1bar alone."""
+    n_cells, n_q, n_nodes = dn.shape[0], dn.shape[1], dn.shape[2]
+    out = np.empty((n_cells, pa.shape[0], 3, 3))
+    n_chunks = min(n_cells, chunks)
+    for c in numba.prange(n_chunks):  # scratch once per chunk of elements
+        f = np.empty((3, 3))
+        fn = np.empty((n_q, n_nodes, 3))
+        gn = np.empty((n_q, n_nodes, 3))
+        vn = np.empty((n_q, n_nodes, 3))
+        for e in range(c * n_cells // n_chunks, (c + 1) * n_cells // n_chunks):
+            _i1_blocks(x, cells, dn, wq, vol, scale, kappa, w1, w11, e, f, fn, gn, vn, pa,
+                       pb, out[e])  # fmt: skip
+    return out
+
+
 @numba.njit(cache=True, parallel=True)
 def _spectral_hessian(x, cells, dn, wq, vol, scale, kappa, lam, vec, dw, d2w, gap, pa, pb, chunks):
     """Upper-triangle pair blocks (M, P, 3, 3) of a law of the principal stretches."""
@@ -502,6 +595,9 @@ class Hyperelastic:
     #: element's whole energy, isochoric and volumetric (K_e = s_e K), is s_e times the
     #: material's, a heterogeneous silicone (a seam, a glued patch) of one law
     modulus_scale: np.ndarray | None = None
+    #: the Hessian of a law of I1bar alone (W_2 = 0) by its own kernel (no tangent formed;
+    #: False: the general kernel, for comparisons)
+    i1_kernel: bool = True
     #: the dilatations of the last gradient evaluation (a cache keyed by its x)
     _last: dict = field(default_factory=dict, init=False, repr=False)
 
@@ -597,7 +693,10 @@ class Hyperelastic:
             i1, i2 = _invariants(x, self.cells, self.dn)
             d = law.function(i1, i2, *c)
             w1, w2, w11, w12, w22 = (_points(v, i1.shape) for v in d[1:])
-            blocks = _invariant_hessian(*args, w1, w2, w11, w12, w22, pa, pb, chunks)
+            if self.i1_kernel and not (np.any(w2) or np.any(w12) or np.any(w22)):
+                blocks = _i1_hessian(*args, w1, w11, pa, pb, chunks)  # W(I1bar) alone
+            else:
+                blocks = _invariant_hessian(*args, w1, w2, w11, w12, w22, pa, pb, chunks)
         else:
             lam, vec = _principal(x, self.cells, self.dn)
             d = law.function(lam, *c)
