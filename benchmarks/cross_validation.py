@@ -33,6 +33,7 @@ from inflatables.experiments import agreement, load_type_i
 from inflatables.fabrication import Fabrication
 from inflatables.geometry import TypeI
 from inflatables.inverse import (
+    CalibrationError,
     Setup,
     Target,
     apply_parameters,
@@ -80,9 +81,15 @@ def main() -> None:
     with ProcessPoolExecutor(args.jobs, mp_context=ctx, initializer=_worker_init) as pool:
         for rt in only:
             t0 = time.perf_counter()
-            cal = calibrate([targets[rt]], setup, fit, executor=pool, max_runs=args.max_runs,
-                            progress=(lambda line: print("   ", line, flush=True))
-                            if args.verbose else None)  # fmt: skip
+            try:
+                cal = calibrate([targets[rt]], setup, fit, executor=pool,
+                                max_runs=args.max_runs,
+                                progress=(lambda line: print("   ", line, flush=True))
+                                if args.verbose else None)  # fmt: skip
+            except CalibrationError as exc:  # a row without a result; the others go on
+                print(f"fitted on r/t = {rt:g}: no result after "
+                      f"{time.perf_counter() - t0:.0f} s: {exc}", flush=True)  # fmt: skip
+                continue
             wall = time.perf_counter() - t0
             shown = ", ".join(
                 f"{n} = {v * 1e3 if u == 'MPa' else v:.4g} +- {s * 1e3 if u == 'MPa' else s:.2g}"

@@ -89,3 +89,16 @@ def test_a_fabrication_parameter_is_fitted_like_a_constant():
     assert result.values[0] == pytest.approx(2.5, rel=2e-3)
     assert result.units == ("-",)
     assert result.fabrication.seam_modulus_ratio == pytest.approx(2.5, rel=2e-3)
+
+
+def test_a_trial_point_that_balloons_is_a_rejected_step_not_the_end():
+    """A forward run whose particle cannot hold a measured pressure returns NaN (the
+    fit counts it as k = 0 there: a large cost its trust region steps back from); used
+    directly, forward says why."""
+    from inflatables.inverse import NotHeld, run_forward
+
+    soft = Target(PARTICLE, np.array([0.0, 40.0]), np.ones(2), np.zeros(2), label="soft")
+    k = run_forward((SETUP, (0.003,), soft))
+    assert k.shape == (2,) and np.isnan(k).all()
+    with pytest.raises(NotHeld, match="cannot be held"):
+        forward(SETUP, (0.003,), soft)

@@ -25,7 +25,9 @@ noise of order 1e-3 to k) and for the fabrication's lengths (sampled per element
 Standard errors and correlations come from that Jacobian at the optimum:
 cov = s^2 (J^T J)^-1 with s^2 = sum r^2 / (n - p) (s near 1 means the residual is the
 measurement scatter; above it, model error). A forward run that cannot produce k (a
-pressure the particle cannot hold at the trial constants) stops the fit with its reason.
+pressure the particle cannot hold at the trial constants) counts as k = 0 there: the
+trust region rejects that step and shrinks (a fit that ends there is an error); any
+other failure stops the fit with its reason.
 """
 
 from __future__ import annotations
@@ -206,7 +208,8 @@ def forward(setup: Setup, constants: tuple[float, ...], target: Target) -> np.nd
                           SolverOptions(force_tol=setup.force_tol), jobs=1)  # fmt: skip
     except (PressureLimitError, ConvergenceError, MeshingError) as exc:
         shown = ", ".join(f"{c:.6g}" for c in constants)
-        raise CalibrationError(
+        kind = NotHeld if isinstance(exc, PressureLimitError) else CalibrationError
+        raise kind(
             f"{target.label or 'target'}: the forward run at constants ({shown}) MPa and "
             f"{target.particle.describe()} gave no result: {exc}"
         ) from None
@@ -227,10 +230,20 @@ def _mesh(particle, mesh_size, seed, model):
     return _MESHES[key]
 
 
+class NotHeld(CalibrationError):
+    """A forward run whose particle cannot hold a measured pressure at the trial
+    parameters (it balloons: a limit point)."""
+
+
 def run_forward(task):
-    """:func:`forward` of a (setup, constants, target) task (for executors)."""
+    """:func:`forward` of a (setup, constants, target) task (for executors); a run that
+    cannot hold a measured pressure gives NaN for every k (the fit's trial point is
+    then rejected, see :func:`calibrate`)."""
     setup, constants, target = task
-    return forward(setup, constants, target)
+    try:
+        return forward(setup, constants, target)
+    except NotHeld:
+        return np.full(len(target.pressures_kpa), np.nan)
 
 
 def calibrate(
@@ -308,7 +321,10 @@ def calibrate(
         if runs >= max_runs:
             raise CalibrationError(f"no convergence within max_runs = {max_runs} forward runs")
         (k,) = evaluate([np.asarray(x, dtype=float)])
-        r = (k - k_meas) / sigma
+        # A trial point where a particle cannot hold a measured pressure (k = NaN) counts
+        # as one that holds no stiffness (k = 0): a large, finite cost, so the trust
+        # region rejects the step and shrinks instead of the fit ending there.
+        r = (np.nan_to_num(k, nan=0.0) - k_meas) / sigma
         if progress is not None:
             shown = ", ".join(f"{n} = {_shown(v, u)}" for n, v, u in zip(names, x, units,
                                                                         strict=True))  # fmt: skip
@@ -320,6 +336,11 @@ def calibrate(
         x = np.asarray(x, dtype=float)
         shifted = [x + np.eye(len(x))[j] * steps[j] for j in range(len(x))]
         base, *ks = evaluate([x, *shifted])
+        if any(np.isnan(v).any() for v in (base, *ks)):
+            raise CalibrationError(
+                "the Jacobian's forward runs cannot hold a measured pressure near "
+                f"{', '.join(f'{v:.6g}' for v in x)}: the fit is at a limit point"
+            )
         return np.column_stack([(kj - base) / (steps[j] * sigma) for j, kj in enumerate(ks)])
 
     lower = np.array([1e-9 if (k == "material" and u == "MPa" and n in ("C10", "mu_1"))
@@ -338,6 +359,8 @@ def calibrate(
     finally:
         if own and executor is not None:
             executor.shutdown()
+    if np.isnan(k_fit).any():
+        raise CalibrationError("the fit ended where a particle cannot hold a measured pressure")
     r = (k_fit - k_meas) / sigma
     dof = n_points - len(names)
     s2 = float(r @ r) / dof

@@ -1,4 +1,4 @@
-"""Build it and check it elsewhere: ``inflatables export cad``.
+"""Build it and check it elsewhere: ``inflatables export cad`` and ``export inp``.
 
 ``cad`` writes the particle the options describe (the same spec ``simulate`` meshes) as
 DIR/particle.step (the exact OpenCASCADE solid, mm, editable in CAD) and
@@ -18,13 +18,14 @@ from pathlib import Path
 from .. import __version__
 from ..geometry import GeometryError
 from ..io import write_table
+from ..laws import LAWS
 from ..meshing import MeshingError
 from ..output_folder import OutputError, OutputWriteError, reserve, write_marker
 from . import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK
 from .simulate import add_particle_args, number, particle_from_args, positive
 
-USAGE = "%(prog)s cad [particle options as simulate] --out DIR  (see --help)"
-HELP = "the particle as CAD (STEP, STL)"
+USAGE = "%(prog)s cad|inp [particle options as simulate] --out DIR  (see --help)"
+HELP = "the particle as CAD (STEP, STL) or as input decks for CalculiX and ABAQUS"
 
 
 def add_args(p: argparse.ArgumentParser) -> None:
@@ -45,9 +46,50 @@ def add_args(p: argparse.ArgumentParser) -> None:
                    help="the STL's edge length (default min(t/2, 1 mm))")  # fmt: skip
     g.add_argument("--out", required=True, help="output folder")
     g.add_argument("--quiet", action="store_true", help="no table on stdout")
+    inp = sub.add_parser("inp", help="the continuum case as CalculiX and ABAQUS decks",
+                         description=INP_DOC, usage=INP_USAGE)  # fmt: skip
+    add_particle_args(inp)
+    g = inp.add_argument_group("model, case and output")
+    g.add_argument("--model", choices=list(LAWS), default=None,
+                   help="the continuum law (default: --material's, else yeoh)")  # fmt: skip
+    g.add_argument("--material", default=None, metavar="PRESET|FILE",
+                   help="a material preset or file (default: the law's preset)")  # fmt: skip
+    g.add_argument("--constants", default=None, metavar="KPA,...",
+                   help="the law's constants instead (moduli in kPa)")  # fmt: skip
+    g.add_argument("--kappa-ratio", type=positive(), default=None,
+                   help="bulk / shear modulus (default the material's, 1000; choose one the "
+                   "other solver's elements do not lock at, e.g. 20 for CalculiX's "
+                   "C3D10)")  # fmt: skip
+    g.add_argument("--friction", type=number(low=0.0), default=None,
+                   help="plate friction mu (default 0.15)")  # fmt: skip
+    g.add_argument("--contact-stiffness", type=positive(), default=None,
+                   help="penalty in units of E / mesh size (default 100)")  # fmt: skip
+    g.add_argument("--pressure", required=True,
+                   help="the cavity pressure, with a unit: 2kPa or 0.25psi")  # fmt: skip
+    g.add_argument("--mesh-size", type=positive("mm"), default=2.0,
+                   help="edge length in mm (default 2)")  # fmt: skip
+    g.add_argument("--seed", type=number(low=0, integer=True), default=0, help="mesh seed")
+    g.add_argument("--step", type=positive("mm"), default=0.35,
+                   help="plate closure per step in mm (default 0.35)")  # fmt: skip
+    g.add_argument("--closure-mm", type=positive("mm"), default=None, metavar="MM",
+                   help="total plate closure in mm (default 2, the experiments')")  # fmt: skip
+    g.add_argument("--out", required=True, help="output folder")
+    g.add_argument("--quiet", action="store_true", help="no table on stdout")
+
+
+INP_USAGE = "%(prog)s [particle options as simulate] --pressure P --out DIR  (see --help)"
+INP_DOC = """The continuum case as input decks: DIR/calculix.inp (runs as ``ccx -i
+calculix``), DIR/abaqus.inp (C3D10H; not run here, checked by a keyword check and by
+meshio reading it back) and DIR/expected.json (our own answers: the cavity volume after
+inflation, mm^3, and the whole plate's force at each closure, N). The eighth model,
+the material, the symmetry planes, the follower cavity pressure, the rigid plate with
+penalty contact and friction, and the steps (inflate, then one step per closure) are
+described in inflatables.decks."""
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.what == "inp":
+        return _run_inp(args)
     from ..cad import Inlet, export_cad, read_stl, render
 
     def fail(message: str, code: int) -> int:
@@ -112,4 +154,69 @@ def run(args: argparse.Namespace) -> int:
               f"{result.volume_stl:.3f} mm^3 "
               f"({result.volume_stl / result.volume_step - 1:+.1e})")  # fmt: skip
         print(f"wrote {out}/ (particle.step, particle.stl, cad.csv, render.png, inputs.json)")
+    return EXIT_OK
+
+
+def _continuum_model(args: argparse.Namespace):
+    """The continuum model the options describe (simulate's rules for the material)."""
+    from types import SimpleNamespace
+
+    from .simulate import model_from_args, resolve_model
+
+    full = SimpleNamespace(**vars(args), a=None, u_l=None, modulus=None, springs=None,
+                           contact="flat", symmetry="eighth", seam_width_mm=None,
+                           seam_modulus_ratio=None, inlet_radius_mm=None, inlet_depth_mm=None,
+                           inlet_modulus_ratio=None)  # fmt: skip
+    if full.model is None and full.material is None:
+        full.model = "yeoh"
+    resolve_model(full)  # type: ignore[arg-type]
+    return model_from_args(full)  # type: ignore[arg-type]
+
+
+def _run_inp(args: argparse.Namespace) -> int:
+    from ..decks import export_inp
+    from ..protocol import PressureLimitError
+    from ..simulation import pressures_mpa
+    from ..solvers import ConvergenceError
+
+    def fail(message: str, code: int) -> int:
+        print(f"inflatables export inp: error: {message}", file=sys.stderr)
+        return code
+
+    try:
+        spec = particle_from_args(args)
+        model = _continuum_model(args)
+        values = [p for p in pressures_mpa(args.pressure) if p > 0]
+        if len(values) != 1:
+            raise ValueError(f"--pressure {args.pressure}: give one pressure > 0 with a unit")
+        reservation = reserve(args.out)
+    except (GeometryError, ValueError, OutputError) as exc:
+        return fail(f"{exc}; nothing was written", EXIT_BAD_INPUT)
+    expected: dict = {}
+    with reservation:
+
+        def write(tmp: Path) -> None:
+            expected.update(export_inp(spec, model, tmp, values[0], args.mesh_size, args.seed,
+                                       args.step, args.closure_mm))  # fmt: skip
+            write_marker(tmp, {"tool": "inflatables", "version": __version__,
+                               "command": "export inp", "particle": spec.describe(),
+                               "model": model.describe(), "pressure_kPa": values[0] * 1e3,
+                               "mesh_size_mm": args.mesh_size, "seed": args.seed})  # fmt: skip
+
+        try:
+            out = reservation.publish(write)
+        except ValueError as exc:
+            return fail(f"{exc}; nothing was written", EXIT_BAD_INPUT)
+        except (PressureLimitError, ConvergenceError, MeshingError) as exc:
+            return fail(f"{exc}; nothing was written", EXIT_FAILED)
+        except OutputWriteError as exc:
+            return fail(str(exc), EXIT_FAILED)
+    if not args.quiet:
+        print(f"our answers at p = {expected['pressure_kPa']:g} kPa: cavity volume "
+              f"{expected['cavity_volume_after_inflation_mm3']:.3f} mm^3; plate force (N) at "
+              "closures (mm): " + ", ".join(
+                  f"{c:g}: {f:.5g}" for c, f in zip(expected["closures_mm"],
+                                                   expected["plate_force_N"],
+                                                   strict=True)))  # fmt: skip
+        print(f"wrote {out}/ (calculix.inp, abaqus.inp, expected.json, inputs.json)")
     return EXIT_OK
