@@ -24,7 +24,7 @@ from ..output_folder import OutputError, OutputWriteError, reserve, write_marker
 from . import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK
 from .simulate import add_particle_args, number, particle_from_args, positive
 
-USAGE = "%(prog)s cad|inp [particle options as simulate] --out DIR  (see --help)"
+USAGE = "%(prog)s cad|inp|moulds [particle options as simulate] --out DIR  (see --help)"
 HELP = "the particle as CAD (STEP, STL) or as input decks for CalculiX and ABAQUS"
 
 
@@ -77,6 +77,43 @@ def add_args(p: argparse.ArgumentParser) -> None:
     g.add_argument("--quiet", action="store_true", help="no table on stdout")
 
 
+    moulds = sub.add_parser("moulds", help="printable moulds for the two-halves process",
+                            description=MOULDS_DOC, usage=MOULDS_USAGE)  # fmt: skip
+    add_particle_args(moulds)
+    g = moulds.add_argument_group("moulds (mm) and sheet")
+    g.add_argument("--wall-mm", type=positive("mm"), default=3.0, metavar="MM",
+                   help="wall of the shell, lid and sleeve (default 3)")  # fmt: skip
+    g.add_argument("--clearance-mm", type=number("mm", low=0.0, high=1.0), default=0.2,
+                   metavar="MM", help="of the pins in their holes and the halves in the "
+                   "sleeve (default 0.2)")  # fmt: skip
+    g.add_argument("--draft-deg", type=number(low=0.0, high=5.0), default=1.0, metavar="DEG",
+                   help="taper of the core's side (default 1 degree)")  # fmt: skip
+    g.add_argument("--pin-radius-mm", type=positive("mm"), default=2.0, metavar="MM")
+    g.add_argument("--pin-height-mm", type=positive("mm"), default=3.0, metavar="MM")
+    g.add_argument("--pour-radius-mm", type=positive("mm"), default=None, metavar="MM",
+                   help="pour opening (default: as wide as the silicone below allows)")  # fmt: skip
+    g.add_argument("--vent-radius-mm", type=positive("mm"), default=0.5, metavar="MM")
+    g.add_argument("--density-g-cm3", type=positive("g/cm^3"), default=1.07, metavar="RHO",
+                   help="the silicone's density for the mass (default 1.07, the specific "
+                   "gravity Smooth-On gives for Ecoflex 00-50)")  # fmt: skip
+    g.add_argument("--pressures", default="0,0.25,0.5psi",
+                   help="pressures of the predicted k(p), R(p) on the sheet (default "
+                   "0,0.25,0.5psi; the default continuum model, 2 mm mesh)")  # fmt: skip
+    g.add_argument("--mesh-size", type=positive("mm"), default=2.0,
+                   help="mesh of the prediction in mm (default 2)")  # fmt: skip
+    g.add_argument("--out", required=True, help="output folder")
+    g.add_argument("--quiet", action="store_true", help="no table on stdout")
+
+
+MOULDS_USAGE = "%(prog)s [particle options as simulate] --out DIR  (see --help)"
+MOULDS_DOC = """Printable moulds (inflatables.moulds): mould A (a shell with the half's
+outer shape and registration pins; a lid carrying the core, with pin holes, a pour
+opening and a vent) casts both halves; mould B (a sleeve split in two, and its base)
+holds the two cast halves aligned while the seam cures. Each part as DIR/mould_*.stl and
+.3mf (mm), DIR/parts.csv (part, file, volume_mm3, watertight), renders, and
+DIR/sheet.html: the silicone volume (mL) and mass (g), the parts, the checks and the
+particle's predicted k(p) and R(p)."""
+
 INP_USAGE = "%(prog)s [particle options as simulate] --pressure P --out DIR  (see --help)"
 INP_DOC = """The continuum case as input decks: DIR/calculix.inp (runs as ``ccx -i
 calculix``), DIR/abaqus.inp (C3D10H; not run here, checked by a keyword check and by
@@ -90,6 +127,8 @@ described in inflatables.decks."""
 def run(args: argparse.Namespace) -> int:
     if args.what == "inp":
         return _run_inp(args)
+    if args.what == "moulds":
+        return _run_moulds(args)
     from ..cad import Inlet, export_cad, read_stl, render
 
     def fail(message: str, code: int) -> int:
@@ -219,4 +258,99 @@ def _run_inp(args: argparse.Namespace) -> int:
                                                    expected["plate_force_N"],
                                                    strict=True)))  # fmt: skip
         print(f"wrote {out}/ (calculix.inp, abaqus.inp, expected.json, inputs.json)")
+    return EXIT_OK
+
+
+def _run_moulds(args: argparse.Namespace) -> int:
+    from ..cad import read_stl, render
+    from ..models.continuum import ContinuumModel
+    from ..moulds import MouldOptions, export_moulds, moulded_volume
+    from ..report import Section, write_report
+    from ..simulation import simulate
+
+    def fail(message: str, code: int) -> int:
+        print(f"inflatables export moulds: error: {message}", file=sys.stderr)
+        return code
+
+    try:
+        spec = particle_from_args(args)
+        options = MouldOptions(wall=args.wall_mm, clearance=args.clearance_mm,
+                               draft=args.draft_deg, pin_radius=args.pin_radius_mm,
+                               pin_height=args.pin_height_mm, pour_radius=args.pour_radius_mm,
+                               vent_radius=args.vent_radius_mm)  # fmt: skip
+        options.check()
+        reservation = reserve(args.out)
+    except (GeometryError, ValueError, OutputError) as exc:
+        return fail(f"{exc}; nothing was written", EXIT_BAD_INPUT)
+    summary: dict = {}
+    with reservation:
+
+        def write(tmp: Path) -> None:
+            parts = export_moulds(spec, tmp, options)
+            space = moulded_volume(spec, options)
+            exact = moulded_volume(spec, MouldOptions(**{**vars(options), "draft": 0.0}))
+            half = spec.solid_volume() / 2
+            figures = []
+            for part in parts:
+                png = tmp / f"render_{part.name}.png"
+                render(read_stl(part.stl), png, title=part.name)
+                figures.append((png, f"{part.name}: outside view and the section y = 0"))
+            table = {"part": [p.name for p in parts], "file": [p.stl.name for p in parts],
+                     "volume_mm3": [p.volume for p in parts],
+                     "stl_volume_mm3": [p.volume_stl for p in parts],
+                     "watertight": [p.watertight for p in parts],
+                     "triangles": [p.triangles for p in parts]}  # fmt: skip
+            write_table(tmp / "parts.csv", table)
+            result = simulate(spec, ContinuumModel(), args.pressures, mesh_size=args.mesh_size,
+                              jobs=1)  # fmt: skip
+            curve = result.table()
+            prediction = {k: curve[k] for k in ("pressure_kPa", "k_N_per_mm", "k_over_k0",
+                                                 "radius_mm")}  # fmt: skip
+            mass = 2 * half / 1000 * args.density_g_cm3
+            summary.update(parts=parts, space=space, half=half, exact=exact, mass=mass)
+            checks = {"check": ["moulded space, no draft / half volume - 1",
+                                "moulded space with the draft / half volume - 1",
+                                "every part watertight"],
+                      "value": [f"{exact / half - 1:+.1e}", f"{space / half - 1:+.1e}",
+                                str(all(p.watertight for p in parts))]}  # fmt: skip
+            write_report(tmp / "sheet.html", f"Moulds for a type {spec.kind} particle", {
+                "particle": ", ".join(f"{k} = {v}" for k, v in spec.describe().items()),
+                "silicone (two halves)": f"{2 * half / 1000:.2f} mL, {mass:.2f} g at "
+                f"{args.density_g_cm3:g} g/cm^3",
+                "silicone per half": f"{half / 1000:.2f} mL",
+                "moulds": f"wall {options.wall:g} mm, clearance {options.clearance:g} mm, "
+                f"draft {options.draft:g} deg, pins r {options.pin_radius:g} mm",
+                "tool": f"inflatables {__version__}",
+            }, [Section("Process", "Cast each half in mould A: the shell with its open face "
+                        "up, pour through the lid's opening until the vent shows silicone, "
+                        "cure, lift the lid (the core comes with it). Glue the halves with a "
+                        "thin layer of uncured silicone inside the sleeve of mould B on its "
+                        "base; glue the inlet tube into the top half (paper, Methods)."),
+                Section("Parts", tables=[("parts.csv", table), ("checks", checks)]),
+                Section("Predicted k(p) and R(p)", "The default continuum reading (Ecoflex "
+                        f"00-50 Yeoh, experiments' protocol), {args.mesh_size:g} mm mesh.",
+                        tables=[("prediction", prediction)]),
+                Section("Renders", figures=figures)])  # fmt: skip
+            write_marker(tmp, {"tool": "inflatables", "version": __version__,
+                               "command": "export moulds", "particle": spec.describe(),
+                               "options": vars(options), "density_g_cm3": args.density_g_cm3,
+                               "units": "mm"})  # fmt: skip
+
+        try:
+            out = reservation.publish(write)
+        except ValueError as exc:
+            return fail(f"{exc}; nothing was written", EXIT_BAD_INPUT)
+        except MeshingError as exc:
+            return fail(f"{exc}; nothing was written", EXIT_FAILED)
+        except OutputWriteError as exc:
+            return fail(str(exc), EXIT_FAILED)
+    if not args.quiet:
+        for p in summary["parts"]:
+            print(f"{p.name:18s} {p.volume:10.1f} mm^3  "
+                  f"{'watertight' if p.watertight else 'NOT watertight'}, {p.triangles} triangles")
+        print(f"moulded space {summary['space']:.2f} mm^3 against a half of "
+              f"{summary['half']:.2f} mm^3 ({summary['space'] / summary['half'] - 1:+.1e}; "
+              f"{summary['exact'] / summary['half'] - 1:+.1e} without the draft); silicone "
+              f"{2 * summary['half'] / 1000:.2f} mL, {summary['mass']:.2f} g")  # fmt: skip
+        print(f"wrote {out}/ (mould_*.stl, mould_*.3mf, parts.csv, sheet.html, renders)")
     return EXIT_OK

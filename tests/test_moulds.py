@@ -1,0 +1,54 @@
+"""Moulds for the two-halves process: closed parts, and the space they leave is a half."""
+
+from __future__ import annotations
+
+import json
+import zipfile
+
+import pytest
+
+from inflatables.cli import main
+from inflatables.geometry import TypeI, TypeII
+from inflatables.moulds import MouldOptions, export_moulds, moulded_volume
+
+PARTS = {"mould_A_shell", "mould_A_core", "mould_B_sleeve_1", "mould_B_sleeve_2", "mould_B_base"}
+
+
+@pytest.mark.parametrize(
+    "spec", [TypeI.from_ratios(r_over_t=1.0), TypeII()], ids=["type I r/t=1", "type II A"]
+)
+def test_every_part_is_closed_and_the_mould_casts_a_half(tmp_path, spec):
+    """Each part's STL is watertight and consistently wound (trimesh and our own check),
+    encloses the OpenCASCADE solid's volume to its faceting, and its 3MF is a package a
+    slicer reads (the model part with millimetre units). Without draft the space the
+    closed mould A leaves is the half's volume (Pappus) to 1e-9; the default 1-degree draft
+    adds less than 0.5%."""
+    parts = export_moulds(spec, tmp_path)
+    assert {p.name for p in parts} == PARTS
+    for p in parts:
+        assert p.watertight, p.name
+        assert p.volume_stl == pytest.approx(p.volume, rel=2e-3)
+        with zipfile.ZipFile(p.threemf) as z:
+            model = z.read("3D/3dmodel.model").decode()
+        assert 'unit="millimeter"' in model and model.count("<triangle ") == p.triangles
+    half = spec.solid_volume() / 2
+    assert moulded_volume(spec, MouldOptions(draft=0.0)) == pytest.approx(half, rel=1e-9)
+    drafted = moulded_volume(spec, MouldOptions())
+    assert half <= drafted < 1.005 * half
+
+
+def test_export_moulds_writes_the_sheet_and_refuses_bad_options(tmp_path, capsys):
+    out = tmp_path / "moulds"
+    code = main(["export", "moulds", "--r-over-t", "1", "--pressures", "0,0.25psi",
+                 "--mesh-size", "3", "--out", str(out), "--quiet"])  # fmt: skip
+    assert code == 0
+    names = {p.name for p in out.iterdir()}
+    assert {f"{n}.stl" for n in PARTS} | {f"{n}.3mf" for n in PARTS} <= names
+    assert {"parts.csv", "sheet.html", "inputs.json"} <= names
+    sheet = (out / "sheet.html").read_text()
+    assert "mL" in sheet and "g at 1.07 g/cm^3" in sheet and "Predicted k(p)" in sheet
+    assert sheet.count("<img") == len(PARTS)  # a render of every part
+    assert json.loads((out / "inputs.json").read_text())["options"]["draft"] == 1.0
+    bad = tmp_path / "bad"
+    assert main(["export", "moulds", "--draft-deg", "9", "--out", str(bad)]) == 2
+    assert "--draft-deg" in capsys.readouterr().err and not bad.exists()
