@@ -52,3 +52,17 @@ def test_export_moulds_writes_the_sheet_and_refuses_bad_options(tmp_path, capsys
     bad = tmp_path / "bad"
     assert main(["export", "moulds", "--draft-deg", "9", "--out", str(bad)]) == 2
     assert "--draft-deg" in capsys.readouterr().err and not bad.exists()
+
+
+def test_an_inlet_adds_a_top_shell_whose_pin_forms_the_bore(tmp_path):
+    """With an inlet, the top half's shell carries a pin on the axis: through the cap
+    for type I (pi r^2 t_cap more volume than the plain shell), down the pillar to the
+    parting plane for type II (pi r^2 H/2)."""
+    import math
+
+    for spec, length in ((TypeI.from_ratios(r_over_t=1.0), 2.0), (TypeII(), 5.0)):
+        parts = {p.name: p for p in export_moulds(spec, tmp_path / spec.kind,
+                                                  MouldOptions(inlet_radius=1.0))}  # fmt: skip
+        top, plain = parts["mould_A_shell_top"], parts["mould_A_shell"]
+        assert top.watertight
+        assert top.volume - plain.volume == pytest.approx(math.pi * length, rel=1e-6)

@@ -335,12 +335,12 @@ def export_inp(particle, model, folder: Path, pressure: float, mesh_size: float 
                          "written to decks; export the ideal particle")  # fmt: skip
     if model.symmetry != "eighth":
         raise ValueError("export inp: the deck is the eighth model (--symmetry eighth)")
-    if not (math.isfinite(pressure) and pressure > 0):
-        raise ValueError(f"pressure = {pressure!r} MPa: must be > 0 (the case inflates)")
+    if not (math.isfinite(pressure) and pressure >= 0):
+        raise ValueError(f"pressure = {pressure!r} MPa: must be >= 0")
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     mesh = mesh_particle(particle, mesh_size, seed, model.order, model.symmetry)
-    protocol = Protocol((0.0, float(pressure)), step=step, closure=closure)
+    protocol = Protocol(tuple(sorted({0.0, float(pressure)})), step=step, closure=closure)
     curve = run_curve(particle, model, mesh, protocol, SolverOptions(), jobs=1)
     record = curve.records[-1]
     built = model.build(mesh, particle)

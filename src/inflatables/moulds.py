@@ -8,7 +8,10 @@ simulated (:mod:`inflatables.geometry`; lengths in mm), :func:`mould_parts` buil
 OpenCASCADE through gmsh:
 
 - ``mould_A_shell``: a square block with the half's outer shape as its cavity, open at
-  the parting plane, with four registration pins standing on its parting face;
+  the parting plane, with four registration pins standing on its parting face (and,
+  with an inlet, ``mould_A_shell_top`` for the top half: the same with a pin on the
+  axis that forms the inlet bore; the type II pillar channels, in the parting plane,
+  are not moulded: drill them, or cut them in the cured halves);
 - ``mould_A_core``: the lid that closes the shell, carrying the core that forms the
   half's cavity (its side tapered by ``draft`` degrees, so that it pulls out of the cured
   silicone), with four holes for the pins (``clearance`` wider), a pour opening over the
@@ -50,6 +53,9 @@ class MouldOptions:
     pin_height: float = 3.0
     pour_radius: float | None = None  # default: as large as the silicone below allows
     vent_radius: float = 0.5
+    #: the inlet bore of the top half (mm, 0: none): a pin on the top shell's cavity floor
+    #: (type I through the cap; type II down the pillar to the parting plane)
+    inlet_radius: float = 0.0
 
     def check(self) -> None:
         for name in ("wall", "pin_radius", "pin_height", "vent_radius"):
@@ -58,6 +64,8 @@ class MouldOptions:
                 raise ValueError(f"{name} = {v!r} mm: allowed a length > 0 mm")
         if not (math.isfinite(self.clearance) and 0 <= self.clearance <= 1.0):
             raise ValueError(f"clearance = {self.clearance!r} mm: allowed 0 <= clearance <= 1 mm")
+        if not (math.isfinite(self.inlet_radius) and self.inlet_radius >= 0):
+            raise ValueError(f"inlet_radius = {self.inlet_radius!r} mm: allowed >= 0 mm")
         if not (math.isfinite(self.draft) and 0 <= self.draft <= 5.0):
             raise ValueError(f"draft = {self.draft!r} degrees: allowed 0 <= draft <= 5")
 
@@ -107,6 +115,12 @@ def mould_parts(model, spec: TypeI | TypeII, options: MouldOptions = MouldOption
     shell, _ = occ.cut(block, outer)
     pins = [(3, occ.addCylinder(x, y, -pin_h, 0, 0, pin_h, pin_r)) for x, y in corners]
     shell, _ = occ.fuse(shell, pins)
+    top = None
+    if options.inlet_radius > 0:  # the top half's shell: a pin forms the inlet bore
+        cap = float(getattr(spec, "cap", spec.thickness))
+        low = H / 2 - cap if getattr(spec, "pillar_radius", None) is None else 0.0
+        bore = occ.addCylinder(0, 0, low, 0, 0, H / 2 - low + w / 2, options.inlet_radius)
+        top, _ = occ.fuse(occ.copy(shell), [(3, bore)])
     # -- mould A: the lid with the core
     lid = _half_space(occ, size, -w, 0.0)
     core = _core(occ, spec, options.draft)
@@ -141,6 +155,8 @@ def mould_parts(model, spec: TypeI | TypeII, options: MouldOptions = MouldOption
     occ.synchronize()
     parts = {"mould_A_shell": shell, "mould_A_core": lid_core, "mould_B_sleeve_1": right,
              "mould_B_sleeve_2": left, "mould_B_base": base}  # fmt: skip
+    if top is not None:
+        parts["mould_A_shell_top"] = top
     for name, tags in parts.items():
         if len([t for d, t in tags if d == 3]) != 1:
             raise MeshingError(f"{name}: the booleans gave {len(tags)} solids, not 1")

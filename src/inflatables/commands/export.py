@@ -93,6 +93,9 @@ def add_args(p: argparse.ArgumentParser) -> None:
     g.add_argument("--pour-radius-mm", type=positive("mm"), default=None, metavar="MM",
                    help="pour opening (default: as wide as the silicone below allows)")  # fmt: skip
     g.add_argument("--vent-radius-mm", type=positive("mm"), default=0.5, metavar="MM")
+    g.add_argument("--inlet-hole-mm", type=number("mm", low=0.0), default=0.0, metavar="MM",
+                   help="the top half's inlet bore: adds mould_A_shell_top, whose pin forms "
+                   "it (default 0, none)")  # fmt: skip
     g.add_argument("--density-g-cm3", type=positive("g/cm^3"), default=1.07, metavar="RHO",
                    help="the silicone's density for the mass (default 1.07, the specific "
                    "gravity Smooth-On gives for Ecoflex 00-50)")  # fmt: skip
@@ -225,9 +228,10 @@ def _run_inp(args: argparse.Namespace) -> int:
     try:
         spec = particle_from_args(args)
         model = _continuum_model(args)
-        values = [p for p in pressures_mpa(args.pressure) if p > 0]
+        values = list(pressures_mpa(args.pressure))
+        values = [p for p in values if p > 0] or values[:1]
         if len(values) != 1:
-            raise ValueError(f"--pressure {args.pressure}: give one pressure > 0 with a unit")
+            raise ValueError(f"--pressure {args.pressure}: give one pressure with a unit")
         reservation = reserve(args.out)
     except (GeometryError, ValueError, OutputError) as exc:
         return fail(f"{exc}; nothing was written", EXIT_BAD_INPUT)
@@ -277,8 +281,16 @@ def _run_moulds(args: argparse.Namespace) -> int:
         options = MouldOptions(wall=args.wall_mm, clearance=args.clearance_mm,
                                draft=args.draft_deg, pin_radius=args.pin_radius_mm,
                                pin_height=args.pin_height_mm, pour_radius=args.pour_radius_mm,
-                               vent_radius=args.vent_radius_mm)  # fmt: skip
+                               vent_radius=args.vent_radius_mm,
+                               inlet_radius=args.inlet_hole_mm)  # fmt: skip
         options.check()
+        if options.inlet_radius:
+            from ..cad import Inlet
+
+            try:
+                Inlet(options.inlet_radius).check(spec)
+            except ValueError as exc:
+                raise ValueError(f"--inlet-hole-mm: {exc}") from None
         reservation = reserve(args.out)
     except (GeometryError, ValueError, OutputError) as exc:
         return fail(f"{exc}; nothing was written", EXIT_BAD_INPUT)
