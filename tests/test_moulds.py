@@ -26,7 +26,7 @@ def test_every_part_is_closed_and_the_mould_casts_a_half(tmp_path, spec):
     parts = export_moulds(spec, tmp_path)
     assert {p.name for p in parts} == PARTS
     for p in parts:
-        assert p.watertight, p.name
+        assert p.watertight and p.crossings == 0, p.name
         assert p.volume_stl == pytest.approx(p.volume, rel=2e-3)
         with zipfile.ZipFile(p.threemf) as z:
             model = z.read("3D/3dmodel.model").decode()
@@ -66,3 +66,19 @@ def test_an_inlet_adds_a_top_shell_whose_pin_forms_the_bore(tmp_path):
         top, plain = parts["mould_A_shell_top"], parts["mould_A_shell"]
         assert top.watertight
         assert top.volume - plain.volume == pytest.approx(math.pi * length, rel=1e-6)
+
+
+def test_crossing_triangles_are_found():
+    """Two interpenetrating boxes in one mesh cross; one box, or two apart, do not."""
+    import trimesh
+
+    from inflatables.cad import self_intersections
+
+    a = trimesh.creation.box((1, 1, 1))
+    b = trimesh.creation.box((1, 1, 1))
+    b.apply_translation((0.5, 0.3, 0.2))
+    both = trimesh.util.concatenate([a, b])
+    assert self_intersections(both.vertices, both.faces) > 0
+    assert self_intersections(a.vertices, a.faces) == 0
+    apart = trimesh.util.concatenate([a, b.apply_translation((3.0, 0.0, 0.0))])
+    assert self_intersections(apart.vertices, apart.faces) == 0

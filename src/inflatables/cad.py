@@ -28,6 +28,7 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+import numba
 import numpy as np
 
 from .geometry import TypeI, TypeII
@@ -305,3 +306,81 @@ def render(triangles: np.ndarray, path: Path, title: str = "") -> None:
         fig.suptitle(title, fontsize=10)
     fig.savefig(path, dpi=130)
     plt.close(fig)
+
+
+# -- self-intersection ---------------------------------------------------------------------
+
+
+@numba.njit(cache=True)
+def _segment_hits(p, q, a, b, c, eps):
+    """Whether the segment p-q crosses the triangle a-b-c strictly inside both (the
+    Moller-Trumbore test on the segment's parameter in (eps, 1 - eps))."""
+    d = q - p
+    e1, e2 = b - a, c - a
+    h = np.cross(d, e2)
+    det = np.dot(e1, h)
+    scale = np.sqrt(np.dot(d, d) * np.dot(e1, e1) * np.dot(e2, e2))
+    if abs(det) <= 1e-12 * scale:
+        return False  # parallel or coplanar: left to the other edges
+    inv = 1.0 / det
+    s = p - a
+    u = inv * np.dot(s, h)
+    if u < eps or u > 1.0 - eps:
+        return False
+    qv = np.cross(s, e1)
+    v = inv * np.dot(d, qv)
+    if v < eps or u + v > 1.0 - eps:
+        return False
+    t = inv * np.dot(e2, qv)
+    return eps < t < 1.0 - eps
+
+
+@numba.njit(cache=True)
+def _crossing(points, tri, i, j, eps):
+    """Whether triangles i and j (no vertex in common) cross."""
+    for first, second in ((i, j), (j, i)):
+        a, b, c = points[tri[second, 0]], points[tri[second, 1]], points[tri[second, 2]]
+        for m in range(3):
+            p, q = points[tri[first, m]], points[tri[first, (m + 1) % 3]]
+            if _segment_hits(p, q, a, b, c, eps):
+                return True
+    return False
+
+
+@numba.njit(cache=True)
+def _sweep(points, tri, lo, hi, order, eps):
+    """Sweep and prune along x: the pairs whose bounding boxes overlap, without a vertex
+    in common, tested for crossing; the number that cross."""
+    hits = 0
+    n = order.shape[0]
+    for ii in range(n):
+        i = order[ii]
+        for jj in range(ii + 1, n):
+            j = order[jj]
+            if lo[j, 0] > hi[i, 0]:
+                break
+            if lo[j, 1] > hi[i, 1] or lo[i, 1] > hi[j, 1]:
+                continue
+            if lo[j, 2] > hi[i, 2] or lo[i, 2] > hi[j, 2]:
+                continue
+            shared = False
+            for m in range(3):
+                for k in range(3):
+                    if tri[i, m] == tri[j, k]:
+                        shared = True
+            if not shared and _crossing(points, tri, i, j, eps):
+                hits += 1
+    return hits
+
+
+def self_intersections(nodes: np.ndarray, triangles: np.ndarray, eps: float = 1e-9) -> int:
+    """The number of pairs of triangles that do not share a vertex and cross (an edge of
+    one passes through the other's interior), over the pairs whose bounding boxes
+    overlap (sweep and prune); coplanar overlaps are not seen."""
+    nodes = np.ascontiguousarray(nodes, dtype=float)
+    triangles = np.ascontiguousarray(triangles, dtype=np.int64)
+    p = nodes[triangles]
+    lo, hi = p.min(axis=1), p.max(axis=1)
+    pad = 1e-9 * float(np.ptp(nodes, axis=0).max())
+    order = np.argsort(lo[:, 0], kind="stable")
+    return int(_sweep(nodes, triangles, lo - pad, hi + pad, order, eps))

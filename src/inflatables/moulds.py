@@ -24,8 +24,8 @@ OpenCASCADE through gmsh:
 (watertight, consistently wound, a volume; its volume against OpenCASCADE's solid) and
 checks that the space the closed mould A leaves for the silicone has the volume of a
 particle half (within 0.5% with no draft; the draft's own change of volume is reported).
-Self-intersection is not tested by a library: the parts are OpenCASCADE solids made by
-booleans of solids, tessellated by gmsh.
+Self-intersection: every pair of triangles whose bounding boxes overlap and that share no
+vertex is tested for crossing (:func:`inflatables.cad.self_intersections`).
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .cad import _surface, is_watertight, write_stl
+from .cad import _surface, is_watertight, self_intersections, write_stl
 from .geometry import RevolvedProfile, TypeI, TypeII
 from .meshing import MeshingError, _profile_face, gmsh_session
 
@@ -186,6 +186,7 @@ class Part:
     volume_stl: float  # trimesh's, of the STL
     watertight: bool  # trimesh: watertight, winding consistent, a volume; and our check
     triangles: int
+    crossings: int  # pairs of triangles that cross (self-intersection; 0 for a valid part)
 
 
 def write_3mf(path: Path, nodes: np.ndarray, triangles: np.ndarray) -> None:
@@ -249,5 +250,5 @@ def export_moulds(spec: TypeI | TypeII, folder: Path, options: MouldOptions = Mo
             closed = bool(checked.is_watertight and checked.is_winding_consistent
                           and checked.is_volume and is_watertight(points))  # fmt: skip
             out.append(Part(name, stl, threemf, volumes[name], float(checked.volume), closed,
-                            len(tri)))  # fmt: skip
+                            len(tri), self_intersections(nodes, tri)))  # fmt: skip
     return out

@@ -311,6 +311,7 @@ def _run_moulds(args: argparse.Namespace) -> int:
                      "volume_mm3": [p.volume for p in parts],
                      "stl_volume_mm3": [p.volume_stl for p in parts],
                      "watertight": [p.watertight for p in parts],
+                     "self_intersections": [p.crossings for p in parts],
                      "triangles": [p.triangles for p in parts]}  # fmt: skip
             write_table(tmp / "parts.csv", table)
             result = simulate(spec, ContinuumModel(), args.pressures, mesh_size=args.mesh_size,
@@ -322,9 +323,11 @@ def _run_moulds(args: argparse.Namespace) -> int:
             summary.update(parts=parts, space=space, half=half, exact=exact, mass=mass)
             checks = {"check": ["moulded space, no draft / half volume - 1",
                                 "moulded space with the draft / half volume - 1",
-                                "every part watertight"],
+                                "every part watertight",
+                                "crossing triangle pairs (self-intersection), all parts"],
                       "value": [f"{exact / half - 1:+.1e}", f"{space / half - 1:+.1e}",
-                                str(all(p.watertight for p in parts))]}  # fmt: skip
+                                str(all(p.watertight for p in parts)),
+                                str(sum(p.crossings for p in parts))]}  # fmt: skip
             write_report(tmp / "sheet.html", f"Moulds for a type {spec.kind} particle", {
                 "particle": ", ".join(f"{k} = {v}" for k, v in spec.describe().items()),
                 "silicone (two halves)": f"{2 * half / 1000:.2f} mL, {mass:.2f} g at "
@@ -359,7 +362,8 @@ def _run_moulds(args: argparse.Namespace) -> int:
     if not args.quiet:
         for p in summary["parts"]:
             print(f"{p.name:18s} {p.volume:10.1f} mm^3  "
-                  f"{'watertight' if p.watertight else 'NOT watertight'}, {p.triangles} triangles")
+                  f"{'watertight' if p.watertight else 'NOT watertight'}, "
+                  f"{p.crossings} self-intersections, {p.triangles} triangles")
         print(f"moulded space {summary['space']:.2f} mm^3 against a half of "
               f"{summary['half']:.2f} mm^3 ({summary['space'] / summary['half'] - 1:+.1e}; "
               f"{summary['exact'] / summary['half'] - 1:+.1e} without the draft); silicone "
