@@ -69,9 +69,10 @@ def write_report(path: Path, title: str, provenance: dict, sections: list[Sectio
             if png is None:
                 continue
             data = base64.b64encode(Path(png).read_bytes()).decode()
+            svg = " (and .svg)" if Path(png).with_suffix(".svg").exists() else ""
             parts.append(
                 f"<figure><img src='data:image/png;base64,{data}' alt='{html.escape(png.name)}'>"
-                f"<figcaption><b>{html.escape(png.name)}</b> (and .svg): "
+                f"<figcaption><b>{html.escape(png.name)}</b>{svg}: "
                 f"{html.escape(caption)}</figcaption></figure>"
             )
     parts.append("</body></html>")
