@@ -43,6 +43,8 @@ from .mesh import Mesh
 
 #: Our (gmsh) 10-node tetrahedron -> the ABAQUS / CalculiX node order.
 ABAQUS_TET10 = np.array([0, 1, 2, 3, 4, 5, 6, 7, 9, 8])
+#: The plate's grid: cells per side in y and z.
+PLATE_CELLS = 8
 #: The corners of the faces S1..S4 (P1..P4) of an ABAQUS tetrahedron.
 TET_FACES = ((0, 1, 2), (0, 3, 1), (1, 3, 2), (2, 3, 0))
 
@@ -115,7 +117,7 @@ def _chunks(values, n: int = 8) -> list[str]:
 def _plate(case: DeckCase, first_node: int, first_element: int, hexahedra: bool):
     """Nodes and elements (1-based ids) of the plate: a grid over y, z from -10% of its
     size, one layer 1 mm thick in x (hexahedra) or its face only (triangles)."""
-    ny = nz = 8
+    ny = nz = PLATE_CELLS
     (ly, lz), x0 = case.plate_size, case.plate_start + case.clearance
     ys = np.linspace(-0.1 * ly, ly, ny + 1)
     zs = np.linspace(-0.1 * lz, lz, nz + 1)
@@ -375,6 +377,6 @@ def export_inp(particle, model, folder: Path, pressure: float, mesh_size: float 
 
 
 def _reference_node(mesh: Mesh) -> int:
-    """The plate's reference node id in our decks (after the particle's and the plate's
-    nodes: a 9 x 9 grid, two layers for CalculiX)."""
-    return int(mesh.n_nodes + 2 * 9 * 9 + 1)
+    """The plate's reference node id in the CalculiX deck (after the particle's nodes and
+    the plate's two layers of grid nodes)."""
+    return int(mesh.n_nodes + 2 * (PLATE_CELLS + 1) ** 2 + 1)

@@ -81,8 +81,8 @@ def _half_space(occ, size: float, z0: float, z1: float) -> list[tuple[int, int]]
 
 def _core(occ, spec: TypeI | TypeII, draft: float) -> list[tuple[int, int]]:
     """The half's cavity (z >= 0) as a solid, its side tapered inwards by ``draft``
-    degrees towards the closed end (z = H/2 - t_cap): the cavity profile with its outer
-    radius shrunk linearly in z, made as a loft of sections."""
+    degrees towards the closed end (z = H/2 - t_cap): the cavity half intersected with a
+    cone whose radius shrinks linearly in z from the cavity's outer radius."""
     cavity = spec.cavity_profile()
     depth = cavity.half_height
     full = _revolved(occ, cavity)

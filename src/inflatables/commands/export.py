@@ -127,16 +127,33 @@ penalty contact and friction, and the steps (inflate, then one step per closure)
 described in inflatables.decks."""
 
 
+def _fail(what: str, message: str, code: int) -> int:
+    print(f"inflatables export {what}: error: {message}", file=sys.stderr)
+    return code
+
+
+def _publish(what: str, reservation, write) -> Path | int:
+    """``reservation.publish(write)``: the folder, or the exit code of a failure (2 for a
+    bad value, 3 for a run or a disk that gave no result), having said why."""
+    from ..protocol import PressureLimitError
+    from ..solvers import ConvergenceError
+
+    try:
+        return reservation.publish(write)
+    except ValueError as exc:
+        return _fail(what, f"{exc}; nothing was written", EXIT_BAD_INPUT)
+    except (PressureLimitError, ConvergenceError, MeshingError) as exc:
+        return _fail(what, f"{exc}; nothing was written", EXIT_FAILED)
+    except OutputWriteError as exc:
+        return _fail(what, str(exc), EXIT_FAILED)
+
+
 def run(args: argparse.Namespace) -> int:
     if args.what == "inp":
         return _run_inp(args)
     if args.what == "moulds":
         return _run_moulds(args)
     from ..cad import Inlet, export_cad, read_stl, render
-
-    def fail(message: str, code: int) -> int:
-        print(f"inflatables export {args.what}: error: {message}", file=sys.stderr)
-        return code
 
     try:
         spec = particle_from_args(args)
@@ -153,7 +170,7 @@ def run(args: argparse.Namespace) -> int:
             raise ValueError(f"{flags.get(name, name)}: {exc}") from None
         reservation = reserve(args.out)
     except (GeometryError, ValueError, OutputError) as exc:
-        return fail(f"{exc}; nothing was written", EXIT_BAD_INPUT)
+        return _fail(args.what, f"{exc}; nothing was written", EXIT_BAD_INPUT)
     result = None
     with reservation:
 
@@ -180,12 +197,9 @@ def run(args: argparse.Namespace) -> int:
                                "channel_radius_mm": inlet.channel_radius,
                                "units": "mm"})  # fmt: skip
 
-        try:
-            out = reservation.publish(write)
-        except MeshingError as exc:
-            return fail(f"{exc}; nothing was written", EXIT_FAILED)
-        except OutputWriteError as exc:
-            return fail(str(exc), EXIT_FAILED)
+        out = _publish(args.what, reservation, write)
+        if isinstance(out, int):
+            return out
     assert result is not None
     if not args.quiet:
         rel = result.volume_step / result.volume_expected - 1
@@ -217,13 +231,7 @@ def _continuum_model(args: argparse.Namespace):
 
 def _run_inp(args: argparse.Namespace) -> int:
     from ..decks import export_inp
-    from ..protocol import PressureLimitError
     from ..simulation import pressures_mpa
-    from ..solvers import ConvergenceError
-
-    def fail(message: str, code: int) -> int:
-        print(f"inflatables export inp: error: {message}", file=sys.stderr)
-        return code
 
     try:
         spec = particle_from_args(args)
@@ -234,7 +242,7 @@ def _run_inp(args: argparse.Namespace) -> int:
             raise ValueError(f"--pressure {args.pressure}: give one pressure with a unit")
         reservation = reserve(args.out)
     except (GeometryError, ValueError, OutputError) as exc:
-        return fail(f"{exc}; nothing was written", EXIT_BAD_INPUT)
+        return _fail(args.what, f"{exc}; nothing was written", EXIT_BAD_INPUT)
     expected: dict = {}
     with reservation:
 
@@ -246,14 +254,9 @@ def _run_inp(args: argparse.Namespace) -> int:
                                "model": model.describe(), "pressure_kPa": values[0] * 1e3,
                                "mesh_size_mm": args.mesh_size, "seed": args.seed})  # fmt: skip
 
-        try:
-            out = reservation.publish(write)
-        except ValueError as exc:
-            return fail(f"{exc}; nothing was written", EXIT_BAD_INPUT)
-        except (PressureLimitError, ConvergenceError, MeshingError) as exc:
-            return fail(f"{exc}; nothing was written", EXIT_FAILED)
-        except OutputWriteError as exc:
-            return fail(str(exc), EXIT_FAILED)
+        out = _publish(args.what, reservation, write)
+        if isinstance(out, int):
+            return out
     if not args.quiet:
         print(f"our answers at p = {expected['pressure_kPa']:g} kPa: cavity volume "
               f"{expected['cavity_volume_after_inflation_mm3']:.3f} mm^3; plate force (N) at "
@@ -272,10 +275,6 @@ def _run_moulds(args: argparse.Namespace) -> int:
     from ..report import Section, write_report
     from ..simulation import simulate
 
-    def fail(message: str, code: int) -> int:
-        print(f"inflatables export moulds: error: {message}", file=sys.stderr)
-        return code
-
     try:
         spec = particle_from_args(args)
         options = MouldOptions(wall=args.wall_mm, clearance=args.clearance_mm,
@@ -293,7 +292,7 @@ def _run_moulds(args: argparse.Namespace) -> int:
                 raise ValueError(f"--inlet-hole-mm: {exc}") from None
         reservation = reserve(args.out)
     except (GeometryError, ValueError, OutputError) as exc:
-        return fail(f"{exc}; nothing was written", EXIT_BAD_INPUT)
+        return _fail(args.what, f"{exc}; nothing was written", EXIT_BAD_INPUT)
     summary: dict = {}
     with reservation:
 
@@ -351,14 +350,9 @@ def _run_moulds(args: argparse.Namespace) -> int:
                                "options": vars(options), "density_g_cm3": args.density_g_cm3,
                                "units": "mm"})  # fmt: skip
 
-        try:
-            out = reservation.publish(write)
-        except ValueError as exc:
-            return fail(f"{exc}; nothing was written", EXIT_BAD_INPUT)
-        except MeshingError as exc:
-            return fail(f"{exc}; nothing was written", EXIT_FAILED)
-        except OutputWriteError as exc:
-            return fail(str(exc), EXIT_FAILED)
+        out = _publish(args.what, reservation, write)
+        if isinstance(out, int):
+            return out
     if not args.quiet:
         for p in summary["parts"]:
             print(f"{p.name:18s} {p.volume:10.1f} mm^3  "
