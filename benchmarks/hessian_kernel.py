@@ -46,6 +46,7 @@ def main() -> None:
                  "mooney-rivlin": Material("mooney-rivlin", (0.02, 0.005))}  # fmt: skip
     print(f"{'law':22s} {'general (ms)':>13s} {'I1 kernel (ms)':>15s} {'speed-up':>9s} "
           f"{'max rel. diff':>13s}")  # fmt: skip
+    gradients = {}
     for name, material in materials.items():
         fast = hyperelastic(mesh, material)
         general = replace(fast, i1_kernel=False)
@@ -56,6 +57,21 @@ def main() -> None:
             for key, term in (("general", general), ("fast", fast)):
                 t0 = time.perf_counter()
                 term.hessian(x)
+                times[key].append(time.perf_counter() - t0)
+        tg, tf = (statistics.median(times[k]) * 1e3 for k in ("general", "fast"))
+        print(f"{name:22s} {tg:13.1f} {tf:15.1f} {tg / tf:8.2f}x {diff:13.1e}")
+        gradients[name] = (fast, general)
+    print("\nenergy and gradient (value_and_gradient):")
+    print(f"{'law':22s} {'general (ms)':>13s} {'I1 kernel (ms)':>15s} {'speed-up':>9s} "
+          f"{'max rel. diff':>13s}")  # fmt: skip
+    for name, (fast, general) in gradients.items():
+        (e_f, g_f), (e_g, g_g) = fast.value_and_gradient(x), general.value_and_gradient(x)
+        diff = max(abs(e_f - e_g) / abs(e_g), float(np.abs(g_f - g_g).max() / np.abs(g_g).max()))
+        times = {"general": [], "fast": []}
+        for _ in range(args.repeat):
+            for key, term in (("general", general), ("fast", fast)):
+                t0 = time.perf_counter()
+                term.value_and_gradient(x)
                 times[key].append(time.perf_counter() - t0)
         tg, tf = (statistics.median(times[k]) * 1e3 for k in ("general", "fast"))
         print(f"{name:22s} {tg:13.1f} {tf:15.1f} {tg / tf:8.2f}x {diff:13.1e}")

@@ -123,3 +123,19 @@ def test_the_i1_kernel_gives_the_general_kernels_blocks(p2_block, rng, material)
     x = p2_block.nodes * [1.1, 0.95, 1.02] + 0.005 * rng.standard_normal(p2_block.nodes.shape)
     b_fast, b_general = fast.hessian(x).blocks, general.hessian(x).blocks
     assert np.abs(b_fast - b_general).max() < 1e-13 * np.abs(b_general).max()
+    (e_fast, g_fast), (e_general, g_general) = (t.value_and_gradient(x) for t in (fast, general))
+    assert e_fast == pytest.approx(e_general, rel=1e-13)
+    assert np.abs(g_fast - g_general).max() < 1e-13 * np.abs(g_general).max()
+    for t in (fast, general):  # the fused kernels' dilatations are the general ones
+        t.value_and_gradient(x)
+    assert np.allclose(fast.dilatations(x)[1], general.dilatations(x)[1], rtol=1e-13, atol=0)
+
+
+@pytest.mark.parametrize("material", LAWS[::2], ids=lambda m: m.law)
+def test_an_inverted_element_has_no_energy_in_either_kernel(p2_block, material):
+    """J < 0 at a point: the energy is NaN (a line search rejects the step), fused or not."""
+    fast = hyperelastic(p2_block, material)
+    x = p2_block.nodes.copy()
+    x[p2_block.tets[0, 0]] = x[p2_block.tets[0, 1:4]].mean(axis=0) * 2 - x[p2_block.tets[0, 0]]
+    for term in (fast, replace(fast, i1_kernel=False)):
+        assert np.isnan(term.value_and_gradient(x)[0])

@@ -62,6 +62,12 @@ class Law:
     repeat : whether the parameter group repeats (any number >= 1 of groups).
     formula : W in words, for help texts.
     validate : optional further check of the constants (raises ValueError).
+    i1_series : for a law that is a polynomial of I1bar alone, W = sum_n c_n (I1bar - 3)^n:
+        its coefficients (c_1, c_2, ...) in MPa for given constants, or None where these
+        constants leave that form (Mooney-Rivlin with C01 != 0). The hyperelastic term
+        then evaluates W inside its fused kernels (no separate invariants pass, no
+        NumPy call per evaluation); ``function`` stays the definition, and a test
+        checks that both agree.
     """
 
     name: str
@@ -72,6 +78,7 @@ class Law:
     repeat: bool = False
     formula: str = ""
     validate: Callable[[tuple[float, ...]], None] | None = None
+    i1_series: Callable[[tuple[float, ...]], tuple[float, ...] | None] | None = None
 
     def constant_names(self, count: int | None = None) -> tuple[str, ...]:
         """Names of the constants (``count`` of them for a repeating group)."""

@@ -10,4 +10,4 @@ def neo_hookean(i1, i2, C10):
 
 
 register(Law("neo-hookean", "invariants", neo_hookean, ("C10",), ("MPa",),
-             formula="W = C10 (I1bar - 3)"))  # fmt: skip
+             formula="W = C10 (I1bar - 3)", i1_series=tuple))  # fmt: skip

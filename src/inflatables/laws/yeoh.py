@@ -15,4 +15,5 @@ def yeoh(i1, i2, C10, C20, C30):
 
 
 register(Law("yeoh", "invariants", yeoh, ("C10", "C20", "C30"), ("MPa", "MPa", "MPa"),
-             formula="W = C10 (I1bar - 3) + C20 (I1bar - 3)^2 + C30 (I1bar - 3)^3"))  # fmt: skip
+             formula="W = C10 (I1bar - 3) + C20 (I1bar - 3)^2 + C30 (I1bar - 3)^3",
+             i1_series=tuple))  # fmt: skip

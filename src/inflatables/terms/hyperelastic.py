@@ -25,9 +25,12 @@ The computation runs in stages, so that no kernel knows which law it serves:
 For the Hessian, stages 3 and 4 are fused per element (the tangent of each point is
 contracted with the shape gradients at once, never stored) and only the upper triangle
 of each element's node pairs is formed (a ``half`` BlockHessian: its mirror is implied).
-A law of I1bar alone (neo-Hookean, Yeoh: W_2 = 0) takes a kernel that never forms the
-tangent (:func:`_i1_blocks`: outer products of F dN_a and F^-T dN_a). The kernels and
-the kinematic stages run the elements in parallel threads (numba ``prange``).
+A law that is a polynomial of I1bar alone (its ``i1_series``: neo-Hookean, Yeoh, the
+paper's and the default reading) skips the stages: its coefficients go into fused
+kernels that evaluate the law at each point themselves (:func:`_i1_energy_gradient`;
+:func:`_i1_blocks`, which never forms the tangent: outer products of F dN_a and
+F^-T dN_a), with no intermediate arrays and no allocation per point. The kernels and the
+kinematic stages run the elements in parallel threads (numba ``prange``).
 
 Each element's energy may be scaled by a modulus factor s_e (``modulus_scale``: a seam
 or a glued patch of :mod:`inflatables.fabrication`); its volumetric part then uses
@@ -87,6 +90,27 @@ def _kinematics(f):
     i1 = c[0, 0] + c[1, 1] + c[2, 2]
     i2 = 0.5 * (i1 * i1 - np.sum(c * c))
     return j, g, i1, i2, c, b
+
+
+@numba.njit(cache=True)
+def _i1_kinematics(f, g):
+    """J and I1 of a deformation gradient ``f``; G = F^-T into ``g`` (no allocation)."""
+    c00 = f[1, 1] * f[2, 2] - f[1, 2] * f[2, 1]
+    c01 = f[1, 2] * f[2, 0] - f[1, 0] * f[2, 2]
+    c02 = f[1, 0] * f[2, 1] - f[1, 1] * f[2, 0]
+    j = f[0, 0] * c00 + f[0, 1] * c01 + f[0, 2] * c02
+    g[0, 0], g[0, 1], g[0, 2] = c00 / j, c01 / j, c02 / j
+    g[1, 0] = (f[0, 2] * f[2, 1] - f[0, 1] * f[2, 2]) / j
+    g[1, 1] = (f[0, 0] * f[2, 2] - f[0, 2] * f[2, 0]) / j
+    g[1, 2] = (f[0, 1] * f[2, 0] - f[0, 0] * f[2, 1]) / j
+    g[2, 0] = (f[0, 1] * f[1, 2] - f[0, 2] * f[1, 1]) / j
+    g[2, 1] = (f[0, 2] * f[1, 0] - f[0, 0] * f[1, 2]) / j
+    g[2, 2] = (f[0, 0] * f[1, 1] - f[0, 1] * f[1, 0]) / j
+    i1 = 0.0
+    for i in range(3):
+        for jj in range(3):
+            i1 += f[i, jj] * f[i, jj]
+    return j, i1
 
 
 @numba.njit(cache=True)
@@ -334,10 +358,10 @@ def _dilatations(x, cells, dn, wq, vol):
     n_cells, n_q, n_nodes = dn.shape[0], dn.shape[1], dn.shape[2]
     theta, rates = np.zeros(n_cells), np.zeros((n_cells, n_nodes, 3))
     for e in numba.prange(n_cells):
-        f = np.empty((3, 3))
+        f, g = np.empty((3, 3)), np.empty((3, 3))
         for q in range(n_q):
             _gradient_at(x, cells, dn, e, q, f)
-            j, g, _, _, _, _ = _kinematics(f)
+            j, _ = _i1_kinematics(f, g)
             c = wq[e, q] * j / vol[e]
             theta[e] += c
             for a in range(n_nodes):
@@ -356,13 +380,13 @@ def _dilatation_curvature(x, cells, dn, wq, weights, pa, pb):
     n_cells, n_q, n_nodes = dn.shape[0], dn.shape[1], dn.shape[2]
     out = np.zeros((n_cells, pa.shape[0], 3, 3))
     for e in numba.prange(n_cells):
-        f = np.empty((3, 3))
-        gn = np.empty((n_nodes, 3))
         if weights[e] == 0.0:
             continue
+        f, g = np.empty((3, 3)), np.empty((3, 3))
+        gn = np.empty((n_nodes, 3))
         for q in range(n_q):
             _gradient_at(x, cells, dn, e, q, f)
-            j, g, _, _, _, _ = _kinematics(f)
+            j, _ = _i1_kinematics(f, g)
             c = weights[e] * wq[e, q] * j
             for a in range(n_nodes):
                 for i in range(3):
@@ -370,11 +394,17 @@ def _dilatation_curvature(x, cells, dn, wq, weights, pa, pb):
                     for jj in range(3):
                         s += g[i, jj] * dn[e, q, a, jj]
                     gn[a, i] = s
-            for p in range(pa.shape[0]):
+            for p in range(pa.shape[0]):  # each block is antisymmetric: three entries
                 a, b = pa[p], pb[p]
-                for i in range(3):
-                    for k in range(3):
-                        out[e, p, i, k] += c * (gn[a, i] * gn[b, k] - gn[b, i] * gn[a, k])
+                o01 = c * (gn[a, 0] * gn[b, 1] - gn[b, 0] * gn[a, 1])
+                o02 = c * (gn[a, 0] * gn[b, 2] - gn[b, 0] * gn[a, 2])
+                o12 = c * (gn[a, 1] * gn[b, 2] - gn[b, 1] * gn[a, 2])
+                out[e, p, 0, 1] += o01
+                out[e, p, 1, 0] -= o01
+                out[e, p, 0, 2] += o02
+                out[e, p, 2, 0] -= o02
+                out[e, p, 1, 2] += o12
+                out[e, p, 2, 1] -= o12
     return out
 
 
@@ -468,9 +498,70 @@ def _invariant_hessian(x, cells, dn, wq, vol, scale, kappa, w1, w2, w11, w12, w2
 
 
 @numba.njit(cache=True)
-def _i1_blocks(x, cells, dn, wq, vol, scale, kappa, w1, w11, e, f, fn, gn, vn, pa, pb, out):
-    """The upper-triangle pair blocks (P, 3, 3) of element ``e`` for a law of I1bar alone
-    (neo-Hookean, Yeoh: W_2 = W_12 = W_22 = 0), without forming the tangent A_q.
+def _series(series, d):
+    """W, W_1, W_11 of W = sum_n c_n d^n, d = I1bar - 3 (``series`` = c_1, c_2, ...)."""
+    w, w1, w11 = 0.0, 0.0, 0.0
+    power, lower = 1.0, 0.0  # d^(n-1), d^(n-2)
+    for k in range(series.size):
+        n = k + 1
+        w += series[k] * power * d
+        w1 += n * series[k] * power
+        w11 += n * (n - 1) * series[k] * lower
+        lower = power
+        power *= d
+    return w, w1, w11
+
+
+@numba.njit(cache=True, parallel=True)
+def _i1_energy_gradient(x, cells, dn, wq, vol, scale, kappa, series, n_nodes):
+    """As :func:`_energy_gradient` for a polynomial of I1bar alone, with the law and the
+    kinematics fused (P = W_1 J^(-2/3) (2 F - 2/3 I1 F^-T)); elements in parallel threads,
+    then one serial scatter of their gradients."""
+    n_cells, n_q, n_nodes_e = dn.shape[0], dn.shape[1], dn.shape[2]
+    energies, thetas = np.empty(n_cells), np.empty(n_cells)
+    rates = np.empty((n_cells, n_nodes_e, 3))
+    ges = np.empty((n_cells, n_nodes_e, 3))
+    for e in numba.prange(n_cells):
+        f, g = np.empty((3, 3)), np.empty((3, 3))
+        ge, dtheta = ges[e], rates[e]
+        ge[:] = 0.0
+        dtheta[:] = 0.0
+        energy, theta = 0.0, 0.0
+        for q in range(n_q):
+            _gradient_at(x, cells, dn, e, q, f)
+            j, i1 = _i1_kinematics(f, g)
+            a = j ** (-2.0 / 3.0)
+            w, w1, _ = _series(series, a * i1 - 3.0)
+            wiso = scale[e] * wq[e, q]
+            energy += wiso * w
+            theta += wq[e, q] * j / vol[e]
+            cf = wiso * w1 * a * 2.0  # P = cf F + cg F^-T, times the point's weight
+            cg = -wiso * w1 * a * (2.0 / 3.0) * i1
+            for b in range(n_nodes_e):
+                for i in range(3):
+                    sf = 0.0
+                    sg = 0.0
+                    for jj in range(3):
+                        sf += f[i, jj] * dn[e, q, b, jj]
+                        sg += g[i, jj] * dn[e, q, b, jj]
+                    ge[b, i] += cf * sf + cg * sg
+                    dtheta[b, i] += wq[e, q] * j * sg / vol[e]
+        thetas[e] = theta
+        energies[e] = energy + vol[e] * 0.5 * kappa[e] * (theta - 1.0) ** 2
+    grad = np.zeros((n_nodes, 3))
+    for e in range(n_cells):
+        du = vol[e] * kappa[e] * (thetas[e] - 1.0)
+        for b in range(n_nodes_e):
+            node = cells[e, b]
+            for i in range(3):
+                grad[node, i] += ges[e, b, i] + du * rates[e, b, i]
+    return np.sum(energies), grad, thetas, rates
+
+
+@numba.njit(cache=True)
+def _i1_blocks(x, cells, dn, wq, vol, scale, kappa, series, e, sc, pa, pb, out):
+    """The upper-triangle pair blocks (P, 3, 3) of element ``e`` for a polynomial of
+    I1bar alone (neo-Hookean, Yeoh), without forming the tangent A_q.
 
     With f_a = F dN_a, g_a = F^-T dN_a and v_a = 2 f_a - 2/3 I1 g_a at each point, the
     isochoric block dN_a . A . dN_b of W(I1bar) is, by the chain rule of
@@ -479,17 +570,19 @@ def _i1_blocks(x, cells, dn, wq, vol, scale, kappa, w1, w11, e, f, fn, gn, vn, p
         J^(-4/3) W_11 v_a v_b^T + J^(-2/3) W_1 [ -4/3 (f_a g_b^T + g_a f_b^T)
         + 4/9 I1 g_a g_b^T + 2/3 I1 g_b g_a^T + 2 (dN_a . dN_b) I ],
 
-    five outer products of 3-vectors per pair and point (the volumetric geometric term
-    U' J (g_a g_b^T - g_b g_a^T) joins the two g-g products, so the kinematics of every
-    point come first): the same blocks as :func:`_pair_blocks` to round-off."""
+    and the volumetric geometric term U' J (g_a g_b^T - g_b g_a^T) joins the g-g
+    products. The f-f, f-g and g-g products are one symmetric 2x2 form Q in (f_a, g_a);
+    rotated to its eigenvectors, (u_a, w_a) = R^T (f_a, g_a), they are two outer products
+    l_1 u_a u_b^T + l_2 w_a w_b^T. Each pair and point then costs three outer products
+    of 3-vectors (with g_b g_a^T) and a dot product: the same blocks as
+    :func:`_pair_blocks` to round-off. ``sc``: the scratch arrays of one thread."""
+    f, g, un, wn, ul, wl, gn, gc, dtheta, jq, i1q, cdot = sc
     n_q, n_nodes = dn.shape[1], dn.shape[2]
-    dtheta = np.zeros((n_nodes, 3))
+    dtheta[:] = 0.0
     theta = 0.0
-    jq = np.empty(n_q)
-    i1q = np.empty(n_q)
     for q in range(n_q):  # kinematics first: U'(theta) enters every point's coefficients
         _gradient_at(x, cells, dn, e, q, f)
-        j, g, i1, _, _, _ = _kinematics(f)
+        j, i1 = _i1_kinematics(f, g)
         jq[q], i1q[q] = j, i1
         theta += wq[e, q] * j / vol[e]
         for a in range(n_nodes):
@@ -499,58 +592,68 @@ def _i1_blocks(x, cells, dn, wq, vol, scale, kappa, w1, w11, e, f, fn, gn, vn, p
                 for jj in range(3):
                     sf += f[i, jj] * dn[e, q, a, jj]
                     sg += g[i, jj] * dn[e, q, a, jj]
-                fn[q, a, i] = sf
+                un[q, a, i] = sf
                 gn[q, a, i] = sg
-                vn[q, a, i] = 2.0 * sf - (2.0 / 3.0) * i1 * sg
                 dtheta[a, i] += wq[e, q] * j * sg / vol[e]
     du = kappa[e] * (theta - 1.0)  # U'(theta); V_e of V_e U and 1/V_e of theta cancel
+    for q in range(n_q):  # each point's coefficients, and (f_a, g_a) -> (u_a, w_a)
+        i1 = i1q[q]
+        aa = jq[q] ** (-2.0 / 3.0)
+        _, w1, w11 = _series(series, aa * i1 - 3.0)
+        wiso = scale[e] * wq[e, q]
+        geo = du * wq[e, q] * jq[q]
+        c1 = wiso * w1 * aa
+        cv = wiso * w11 * aa * aa  # of v_a v_b^T
+        tau = (2.0 / 3.0) * i1
+        qff = 4.0 * cv
+        qfg = -2.0 * tau * cv - (4.0 / 3.0) * c1
+        qgg = tau * tau * cv + (4.0 / 9.0) * i1 * c1 + geo
+        cgt = (2.0 / 3.0) * i1 * c1 - geo  # of g_b g_a^T
+        cdot[q] = 2.0 * c1  # of (dN_a . dN_b) I
+        mean, half = 0.5 * (qff + qgg), 0.5 * (qff - qgg)
+        radius = np.sqrt(half * half + qfg * qfg)
+        angle = 0.5 * np.arctan2(qfg, half)
+        cs, sn = np.cos(angle), np.sin(angle)
+        l1, l2 = mean + radius, mean - radius
+        for a in range(n_nodes):
+            for i in range(3):
+                fa, ga = un[q, a, i], gn[q, a, i]
+                u = cs * fa + sn * ga
+                w = cs * ga - sn * fa
+                un[q, a, i], wn[q, a, i] = u, w
+                ul[q, a, i], wl[q, a, i] = l1 * u, l2 * w
+                gc[q, a, i] = cgt * ga
     vk = vol[e] * kappa[e]
     for p in range(pa.shape[0]):
         a, b = pa[p], pb[p]
         for i in range(3):
             for k in range(3):
                 out[p, i, k] = vk * dtheta[a, i] * dtheta[b, k]
-    for q in range(n_q):
-        aa = jq[q] ** (-2.0 / 3.0)
-        wiso = scale[e] * wq[e, q]
-        geo = du * wq[e, q] * jq[q]
-        c1 = wiso * w1[e, q] * aa
-        c_v = wiso * w11[e, q] * aa * aa  # of v_a v_b^T
-        c_fg = -(4.0 / 3.0) * c1  # of f_a g_b^T + g_a f_b^T
-        c_gg = (4.0 / 9.0) * i1q[q] * c1 + geo  # of g_a g_b^T
-        c_gt = (2.0 / 3.0) * i1q[q] * c1 - geo  # of g_b g_a^T
-        c_dot = 2.0 * c1  # of (dN_a . dN_b) I
-        for p in range(pa.shape[0]):
-            a, b = pa[p], pb[p]
+        for q in range(n_q):
             dot = 0.0
             for jj in range(3):
                 dot += dn[e, q, a, jj] * dn[e, q, b, jj]
             for i in range(3):
-                va, fa, ga, gbi = vn[q, a, i], fn[q, a, i], gn[q, a, i], gn[q, b, i]
+                ua, wa, gbi = ul[q, a, i], wl[q, a, i], gc[q, b, i]
                 for k in range(3):
-                    out[p, i, k] += (
-                        c_v * va * vn[q, b, k]
-                        + c_fg * (fa * gn[q, b, k] + ga * fn[q, b, k])
-                        + c_gg * ga * gn[q, b, k]
-                        + c_gt * gbi * gn[q, a, k]
-                    )
-                out[p, i, i] += c_dot * dot
+                    out[p, i, k] += ua * un[q, b, k] + wa * wn[q, b, k] + gbi * gn[q, a, k]
+                out[p, i, i] += cdot[q] * dot
 
 
 @numba.njit(cache=True, parallel=True)
-def _i1_hessian(x, cells, dn, wq, vol, scale, kappa, w1, w11, pa, pb, chunks):
-    """Upper-triangle pair blocks (M, P, 3, 3) of a law of I1bar alone."""
+def _i1_hessian(x, cells, dn, wq, vol, scale, kappa, series, pa, pb, chunks):
+    """Upper-triangle pair blocks (M, P, 3, 3) of a polynomial of I1bar alone."""
     n_cells, n_q, n_nodes = dn.shape[0], dn.shape[1], dn.shape[2]
     out = np.empty((n_cells, pa.shape[0], 3, 3))
     n_chunks = min(n_cells, chunks)
     for c in numba.prange(n_chunks):  # scratch once per chunk of elements
-        f = np.empty((3, 3))
-        fn = np.empty((n_q, n_nodes, 3))
-        gn = np.empty((n_q, n_nodes, 3))
-        vn = np.empty((n_q, n_nodes, 3))
+        sc = (np.empty((3, 3)), np.empty((3, 3)), np.empty((n_q, n_nodes, 3)),
+              np.empty((n_q, n_nodes, 3)), np.empty((n_q, n_nodes, 3)),
+              np.empty((n_q, n_nodes, 3)), np.empty((n_q, n_nodes, 3)),
+              np.empty((n_q, n_nodes, 3)), np.empty((n_nodes, 3)), np.empty(n_q),
+              np.empty(n_q), np.empty(n_q))  # fmt: skip
         for e in range(c * n_cells // n_chunks, (c + 1) * n_cells // n_chunks):
-            _i1_blocks(x, cells, dn, wq, vol, scale, kappa, w1, w11, e, f, fn, gn, vn, pa,
-                       pb, out[e])  # fmt: skip
+            _i1_blocks(x, cells, dn, wq, vol, scale, kappa, series, e, sc, pa, pb, out[e])
     return out
 
 
@@ -595,8 +698,9 @@ class Hyperelastic:
     #: element's whole energy, isochoric and volumetric (K_e = s_e K), is s_e times the
     #: material's, a heterogeneous silicone (a seam, a glued patch) of one law
     modulus_scale: np.ndarray | None = None
-    #: the Hessian of a law of I1bar alone (W_2 = 0) by its own kernel (no tangent formed;
-    #: False: the general kernel, for comparisons)
+    #: a polynomial of I1bar alone (the law's ``i1_series``: neo-Hookean, Yeoh) by its own
+    #: fused kernels (the law evaluated inside them; no tangent formed for the Hessian;
+    #: False: the general stages, for comparisons)
     i1_kernel: bool = True
     #: the dilatations of the last gradient evaluation (a cache keyed by its x)
     _last: dict = field(default_factory=dict, init=False, repr=False)
@@ -635,6 +739,15 @@ class Hyperelastic:
         s = np.ones(self.volumes.shape) if s is None else s
         return s, np.ascontiguousarray(s * self.material.bulk_modulus)
 
+    @cached_property
+    def _series(self) -> np.ndarray | None:
+        """The coefficients c_n of W = sum_n c_n (I1bar - 3)^n (MPa), or None."""
+        law = self.material.definition
+        if not self.i1_kernel or law.i1_series is None:
+            return None
+        series = law.i1_series(tuple(self.material.constants))
+        return None if series is None else np.ascontiguousarray(series, dtype=float)
+
     @property
     def bulk_modulus(self) -> float | np.ndarray:
         """K (MPa) of the volumetric energy V_e K/2 (theta_e - 1)^2: one value, or one
@@ -665,6 +778,13 @@ class Hyperelastic:
         return self.value_and_gradient(x)[0]
 
     def value_and_gradient(self, x: np.ndarray) -> tuple[float, np.ndarray]:
+        if self._series is not None:
+            energy, grad, theta, rates = _i1_energy_gradient(
+                np.ascontiguousarray(x, dtype=float), self.cells, self.dn, self.wq,
+                self.volumes, *self._element_moduli, self._series, self.n_nodes,
+            )  # fmt: skip
+            self._last["dilatations"] = (x, x.copy(), theta, rates)
+            return float(energy), grad
         w, pp, jq, gq = self._fields(x)
         energy, grad, theta, rates = _energy_gradient(
             self.cells, self.dn, self.wq, self.volumes, *self._element_moduli, w, pp, jq,
@@ -689,14 +809,13 @@ class Hyperelastic:
         law, c = self.material.definition, tuple(self.material.constants)
         args = (x, self.cells, self.dn, self.wq, self.volumes, *self._element_moduli)
         chunks = 4 * numba.get_num_threads()  # scratch arrays are made once per chunk
-        if law.kind == "invariants":
+        if self._series is not None:  # a polynomial of I1bar alone
+            blocks = _i1_hessian(*args, self._series, pa, pb, chunks)
+        elif law.kind == "invariants":
             i1, i2 = _invariants(x, self.cells, self.dn)
             d = law.function(i1, i2, *c)
             w1, w2, w11, w12, w22 = (_points(v, i1.shape) for v in d[1:])
-            if self.i1_kernel and not (np.any(w2) or np.any(w12) or np.any(w22)):
-                blocks = _i1_hessian(*args, w1, w11, pa, pb, chunks)  # W(I1bar) alone
-            else:
-                blocks = _invariant_hessian(*args, w1, w2, w11, w12, w22, pa, pb, chunks)
+            blocks = _invariant_hessian(*args, w1, w2, w11, w12, w22, pa, pb, chunks)
         else:
             lam, vec = _principal(x, self.cells, self.dn)
             d = law.function(lam, *c)
