@@ -3,7 +3,7 @@
 Units inside the package: N, mm, MPa (energies in N*mm, stiffness in N/mm).
 """
 
-__version__ = "0.6.0"
+__version__ = "0.6.1"
 
 from .energy import Total  # noqa: E402
 from .geometry import GeometryError, TypeI, TypeII  # noqa: E402

@@ -19,11 +19,13 @@ from .commands import material as material_command
 from .commands import reproduce as reproduce_command
 from .commands import simulate as simulate_command
 from .commands import study as study_command
+from .commands import sweep as sweep_command
 
 COMMANDS = {
     "simulate": simulate_command,
     "analyze": analyze_command,
     "study": study_command,
+    "sweep": sweep_command,
     "reproduce": reproduce_command,
     "material": material_command,
     "calibrate": calibrate_command,

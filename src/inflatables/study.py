@@ -24,7 +24,7 @@ import hashlib
 import json
 import os
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -183,6 +183,7 @@ def run_study(
     executor: Executor | None = None,
     progress: bool = False,
     retry_failed: bool = False,
+    task: Callable[[Case], dict] | None = None,
 ) -> list[dict]:
     """Results of ``cases`` in order, from ``cache`` where present, else computed.
 
@@ -191,7 +192,8 @@ def run_study(
     for its compression sweeps, min(cores, 4) processes). Each result is stored in ``cache`` the
     moment it arrives, so an interrupted study loses at most the cases in flight.
     ``retry_failed``: recompute the cases cached as failures (after a change of solver
-    or code that the key does not see), keep the cached results.
+    or code that the key does not see), keep the cached results. ``task``: what an
+    executor's workers run for a case (default :func:`run_case`).
     """
     if not (isinstance(jobs, int) and jobs >= 1):
         raise ValueError(f"jobs = {jobs!r}: must be an integer >= 1")
@@ -224,7 +226,7 @@ def run_study(
             own = executor is None
             pool = executor or ProcessPoolExecutor(max_workers=min(jobs, len(todo)))
             try:
-                futures = {pool.submit(run_case, cases[i]): i for i in todo}
+                futures = {pool.submit(task or run_case, cases[i]): i for i in todo}
                 for future in as_completed(futures):
                     i = futures[future]
                     results[i] = _store(paths[i], future.result())

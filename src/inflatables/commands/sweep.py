@@ -1,0 +1,161 @@
+"""Fill (or extend) a design atlas: a space-filling sample of a particle type's ratios, each
+design simulated with the default continuum reading, run on Dask.
+
+By default the sweep runs on a local Dask cluster (one single-threaded worker process per
+core); ``--scheduler ADDRESS`` runs the same sweep on an existing Dask cluster (start one
+with ``dask scheduler`` and ``dask worker ADDRESS --nthreads 1`` on each machine, with this
+package installed on every worker). Each design is cached (default: DIR.cache), so a
+killed sweep resumes, and ``--n`` larger with the same ``--seed`` extends it. Writes
+DIR/atlas.csv (one row per design and pressure: k in N/mm, k0/t in N/mm^2, k/k0, R in
+mm, R/R0), DIR/outcomes.csv (one row per design: ok, limit, failed or infeasible, with
+the reason) and DIR/sweep.json (what was swept, how, how long it took).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections import Counter
+from pathlib import Path
+
+from .. import __version__
+from ..designspace import DEFAULT_BOUNDS, METHODS, DesignSpace, parse_bounds
+from ..io import write_table
+from ..models.continuum import ContinuumModel
+from ..output_folder import OutputError, OutputWriteError, check_cache_folder, reserve
+from ..simulation import pressures_mpa
+from ..study import RESULTS_SCHEMA
+from ..sweep import DEFAULT_PRESSURES_KPA, Sweep, atlas_rows, outcome_rows, run_sweep
+from ..units import mpa_to_kpa
+from . import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK
+from .simulate import number
+
+USAGE = "%(prog)s --particle I|II [--n N] [--scheduler ADDRESS] [options] --out DIR"
+HELP = "fill or extend a design atlas: a sweep of particle designs on Dask"
+
+
+def add_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--particle", choices=("I", "II"), required=True, help="particle type")
+    p.add_argument("--n", type=number(low=1, integer=True, what="the number of designs"),
+                   default=16, help="designs in the sample (default 16)")  # fmt: skip
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="a running Dask scheduler (tcp://host:8786); default: a local "
+                   "cluster on this machine's cores")  # fmt: skip
+    p.add_argument("--workers", type=number(low=1, integer=True, what="workers"),
+                   default=None, help="local cluster: worker processes (default: the cores)")
+    p.add_argument("--bounds", default="", metavar="NAME=LO:HI,...",
+                   help="bounds of the ratios, e.g. r_over_t=0:2,R_over_t=4:10 (defaults: "
+                   + "; ".join(f"type {k}: " + ", ".join(f"{n}={lo:g}:{hi:g}"
+                                                          for n, (lo, hi) in b.items())
+                               for k, b in DEFAULT_BOUNDS.items()) + ")")  # fmt: skip
+    p.add_argument("--thickness-mm", type=number("mm", low=0, low_open=True, what="t"),
+                   default=2.0, help="the wall thickness t that sets the scale (mm)")
+    p.add_argument("--pressures", default=None,
+                   help="sweep pressures with a unit (default 0:1:5psi, 0 to 1 psi)")
+    p.add_argument("--mesh-per-t", type=number(low=0.1, high=5, what="mesh size / t"),
+                   default=1.0, help="mesh size as a multiple of t (default 1)")
+    p.add_argument("--seed", type=int, default=0, help="the sample's seed")
+    p.add_argument("--method", choices=METHODS, default="sobol", help="the sample's design")
+    p.add_argument("--cache", default=None, help="cache folder (default: OUT.cache)")
+    p.add_argument("--local", action="store_true",
+                   help="run on a local process pool instead of Dask (same results)")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
+
+
+def _sweep(args: argparse.Namespace) -> Sweep:
+    space = DesignSpace(args.particle, parse_bounds(args.bounds), args.thickness_mm)
+    if args.pressures is None:
+        pressures = DEFAULT_PRESSURES_KPA
+    else:
+        pressures = tuple(float(p) for p in mpa_to_kpa(pressures_mpa(args.pressures)))
+        if pressures[0] != 0 or any(b <= a for a, b in zip(pressures[:-1], pressures[1:],
+                                                             strict=True)):
+            raise ValueError(f"--pressures {args.pressures}: must start at 0 and increase "
+                             "(k/k0 needs k at p = 0)")  # fmt: skip
+    return Sweep(space, args.n, ContinuumModel(), pressures, args.mesh_per_t, args.seed,
+                 args.method)  # fmt: skip
+
+
+def run(args: argparse.Namespace) -> int:
+    prog = "inflatables sweep"
+    start = time.perf_counter()
+    try:
+        sweep = _sweep(args)
+        out = Path(args.out)
+        cache = check_cache_folder(args.cache or out.with_name(out.name + ".cache"))
+        reservation = reserve(out)
+    except (ValueError, OutputError) as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    with reservation:
+        from ..study import in_cache
+
+        cached = sum(in_cache([c for c in sweep.cases() if c is not None], cache))
+        try:
+            points, results = run_sweep(sweep, cache, args.scheduler, args.workers,
+                                        progress=not args.quiet, local=args.local)  # fmt: skip
+        except OSError as exc:  # a scheduler that cannot be reached
+            print(f"{prog}: error: --scheduler {args.scheduler}: {exc}", file=sys.stderr)
+            return EXIT_FAILED
+        outcomes = outcome_rows(points, results)
+        counts = Counter(outcomes["outcome"])
+        failures = Counter(
+            r.split(":")[0][:60] for r, o in zip(outcomes["reason"], outcomes["outcome"],
+                                                 strict=True) if o == "failed"
+        )  # fmt: skip
+        wall = time.perf_counter() - start
+        feasible = sum(1 for r in results if r is not None)
+        info = {
+            "particle": args.particle,
+            "bounds": sweep.space.bounds,
+            "thickness_mm": sweep.space.thickness,
+            "n": sweep.n,
+            "seed": sweep.seed,
+            "method": sweep.method,
+            "pressures_kPa": list(sweep.pressures_kpa),
+            "mesh_per_t": sweep.mesh_per_t,
+            "model": sweep.model.describe(),
+            "executor": args.scheduler or ("local processes" if args.local else
+                                           "dask LocalCluster"),  # fmt: skip
+            "outcomes": dict(counts),
+            "computed": feasible - cached,
+            "cached": cached,
+            "failures_by_cause": dict(failures),
+            "wall_time_s": wall,
+            "version": __version__,
+            "results_schema": RESULTS_SCHEMA,
+        }
+
+        atlas = atlas_rows(points, results)
+        surrogate, errors = None, {}
+        if sum(o in ("ok", "limit") for o in outcomes["outcome"]) >= 3:
+            from ..surrogate import Surrogate, design_quantities
+
+            data = design_quantities(atlas, outcomes, sweep.space.names)
+            surrogate = Surrogate(sweep.space.bounds, data["x"], data["values"], info).fit()
+            errors = surrogate.cross_validate()
+
+        def write(tmp: Path) -> None:
+            write_table(tmp / "atlas.csv", atlas)
+            write_table(tmp / "outcomes.csv", outcomes)
+            (tmp / "sweep.json").write_text(json.dumps(info, indent=2, default=str))
+            if surrogate is not None:
+                surrogate.save(tmp / "surrogate.json")
+                rows = {"quantity": list(errors), **{k: [e[k] for e in errors.values()]
+                        for k in ("rms", "max", "within_2_std", "designs")}}  # fmt: skip
+                write_table(tmp / "cross_validation.csv", rows)
+
+        try:
+            reservation.publish(write)
+        except OutputWriteError as exc:
+            print(f"{prog}: error: {exc}; the designs are cached in {cache}", file=sys.stderr)
+            return EXIT_FAILED
+    if not args.quiet:
+        text = ", ".join(f"{counts[k]} {k}" for k in ("ok", "limit", "failed", "infeasible"))
+        print(f"wrote {out}/atlas.csv: {len(points)} designs ({text}) in {wall:.1f} s "
+              f"({feasible - cached} computed, {cached} from the cache; "
+              f"{60 * (feasible - cached) / max(wall, 1e-9):.1f} designs/min)")
+    return EXIT_OK

@@ -1,0 +1,123 @@
+"""Design sweeps: the design space's samples, and a real Dask LocalCluster against local
+processes on a tiny sweep (the same results), through the CLI too."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import numpy as np
+import pytest
+
+from inflatables.cli import main
+from inflatables.designspace import DesignSpace, parse_bounds
+from inflatables.models.continuum import ContinuumModel
+from inflatables.simulation import pressures_mpa
+from inflatables.sweep import Sweep, atlas_rows, outcome_rows, run_sweep
+from inflatables.units import mpa_to_kpa
+
+
+def test_a_sobol_sample_fills_the_bounds_and_extends_as_a_prefix():
+    space = DesignSpace("II", {"r_over_t": (0.5, 2.0)}, thickness=1.5)
+    assert space.names == ("r_over_t", "Ra_over_t", "R_over_t", "H_over_t")
+    short, long = (space.scaled(space.unit_sample(n, seed=3)) for n in (10, 32))
+    assert np.array_equal(short, long[:10])
+    assert short[:, 0].min() >= 0.5 and short[:, 0].max() <= 2.0
+    lhs = space.scaled(space.unit_sample(8, seed=3, method="lhs"))
+    # a Latin hypercube puts one point in each eighth of every ratio's range
+    bins = np.floor((lhs[:, 2] - 6.0) / (14.0 / 8)).astype(int)
+    assert sorted(bins) == list(range(8))
+
+
+def test_a_point_that_is_no_particle_is_kept_as_infeasible_with_the_reason():
+    space = DesignSpace("II", {"Ra_over_t": (10.0, 12.0), "R_over_t": (6.0, 8.0)})
+    points = space.sample(4)
+    assert all(p.particle is None for p in points)
+    assert all("Ra/t" in p.infeasible and "allowed" in p.infeasible for p in points)
+    rows = outcome_rows(points, [None] * 4)
+    assert rows["outcome"] == ["infeasible"] * 4
+
+
+def test_bounds_errors_name_the_ratio_and_the_range():
+    with pytest.raises(ValueError, match="Ra_over_t is not a ratio of a type I"):
+        DesignSpace("I", {"Ra_over_t": (1.0, 2.0)})
+    with pytest.raises(ValueError, match="allowed 0 <= low <= high"):
+        DesignSpace("I", {"r_over_t": (2.0, 1.0)})
+    with pytest.raises(ValueError, match="NAME=LOW:HIGH"):
+        parse_bounds("r_over_t=1")
+    assert parse_bounds("r_over_t=0:2, R_over_t=4:10") == {"r_over_t": (0.0, 2.0),
+                                                          "R_over_t": (4.0, 10.0)}  # fmt: skip
+
+
+# fillets of 1-2 mm: gmsh's high-order untangling, which a fillet much smaller than the
+# elements needs, does not place the curved nodes the same way in every process (up to
+# 6e-4 mm measured), so the identity below is asked of meshes made without it
+TINY = dict(bounds="r_over_t=0.5:1,R_over_t=4:6,H_over_t=4:6", pressures="0,0.25psi")
+
+
+def _tiny_sweep() -> Sweep:
+    space = DesignSpace("I", parse_bounds(TINY["bounds"]), thickness=2.0)
+    pressures = tuple(float(p) for p in mpa_to_kpa(pressures_mpa(TINY["pressures"])))
+    return Sweep(space, 2, ContinuumModel(), pressures, mesh_per_t=1.5)
+
+
+def test_a_tiny_sweep_on_a_local_cluster_equals_local_processes(tmp_path, capsys):
+    out = tmp_path / "atlas"
+    argv = ["sweep", "--particle", "I", "--n", "2", "--workers", "2", "--bounds",
+            TINY["bounds"], "--pressures", TINY["pressures"], "--mesh-per-t", "1.5",
+            "--out", str(out)]  # fmt: skip
+    assert main(argv) == 0  # a real dask.distributed LocalCluster with 2 workers
+    info = json.loads((out / "sweep.json").read_text())
+    assert info["executor"] == "dask LocalCluster" and info["computed"] == 2
+    assert info["outcomes"] == {"ok": 2}
+    with open(out / "atlas.csv") as fh:
+        atlas = list(csv.DictReader(fh))
+    assert len(atlas) == 4 and {r["design"] for r in atlas} == {"0", "1"}
+    assert all(float(r["k_N_per_mm"]) > 0 for r in atlas)
+    # the same sweep on local processes, computed afresh: the same numbers, bit for bit
+    points, results = run_sweep(_tiny_sweep(), tmp_path / "local.cache", workers=2, local=True)
+    assert [r["table"] for r in results] == [
+        json.loads((tmp_path / "atlas.cache" / f"{c.key()}.json").read_text())["table"]
+        for c in _tiny_sweep().cases() if c is not None]  # fmt: skip
+    local = atlas_rows(points, results)
+    assert [float(r["k_N_per_mm"]) for r in atlas] == pytest.approx(local["k_N_per_mm"],
+                                                                    rel=1e-9)  # fmt: skip
+    # resumed: everything from the cache, nothing computed
+    capsys.readouterr()
+    again = argv[:-1] + [str(tmp_path / "again"), "--cache", str(tmp_path / "atlas.cache")]
+    assert main(again) == 0
+    assert "0 computed, 2 from the cache" in capsys.readouterr().out
+    assert main(["sweep", "--particle", "III", "--out", str(tmp_path / "x")]) == 2
+    assert main(["sweep", "--particle", "I", "--bounds", "r_over_t=1", "--out",
+                 str(tmp_path / "bad")]) == 2  # fmt: skip
+    assert not (tmp_path / "bad").exists()
+
+
+def test_the_surrogate_learns_a_smooth_function_and_says_how_well(tmp_path):
+    from inflatables.surrogate import Surrogate
+
+    space = DesignSpace("I")
+    x = space.scaled(space.unit_sample(48, seed=1))
+    u = space.scaled(space.unit_sample(64, seed=1))[48:]  # held-out designs
+    def k_ratio(x):
+        return 1.0 + 0.05 * x[:, 0] - 0.002 * (x[:, 1] - 5.0) ** 2
+
+    def k0(x):
+        return 0.02 * np.exp(0.3 * x[:, 1] - 0.1 * x[:, 2])
+
+    values = {"k_over_k0@6.9": k_ratio(x), "k0_over_t": k0(x)}
+    s = Surrogate(space.bounds, x, values, {"material": "test"}).fit()
+    mean, std = s.predict("k_over_k0@6.9", u)
+    assert np.abs(mean - k_ratio(u)).max() < 5e-3 and np.all(std < 0.02)
+    mean, _ = s.predict("k0_over_t", u)
+    assert np.abs(mean / k0(u) - 1).max() < 0.02
+    cv = s.cross_validate(folds=4)
+    assert cv["k_over_k0@6.9"]["rms"] < 3e-3 and cv["k0_over_t"]["rms"] < 0.01
+    assert cv["k0_over_t"]["designs"] == 48
+    s.save(tmp_path / "s.json")
+    again = Surrogate.load(tmp_path / "s.json")
+    assert np.array_equal(again.predict("k0_over_t", u)[0], s.predict("k0_over_t", u)[0])
+    assert again.info == {"material": "test"}
+    (tmp_path / "bad.json").write_text("{}")
+    with pytest.raises(ValueError, match="cannot read the surrogate"):
+        Surrogate.load(tmp_path / "bad.json")
