@@ -28,6 +28,17 @@ from inflatables.meshing import mesh_particle
 from inflatables.terms.hyperelastic import hyperelastic
 
 
+def _interleaved(first, second, x, repeat: int) -> tuple[float, float]:
+    """Median wall times (ms) of ``first(x)`` and ``second(x)``, called in turn."""
+    times: tuple[list[float], list[float]] = ([], [])
+    for _ in range(repeat):
+        for call, out in zip((first, second), times, strict=True):
+            t0 = time.perf_counter()
+            call(x)
+            out.append(time.perf_counter() - t0)
+    return statistics.median(times[0]) * 1e3, statistics.median(times[1]) * 1e3
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--mesh-size", type=float, default=1.0)
@@ -52,13 +63,7 @@ def main() -> None:
         general = replace(fast, i1_kernel=False)
         b_fast, b_general = fast.hessian(x).blocks, general.hessian(x).blocks  # compile
         diff = float(np.abs(b_fast - b_general).max() / np.abs(b_general).max())
-        times: dict[str, list[float]] = {"general": [], "fast": []}
-        for _ in range(args.repeat):
-            for key, term in (("general", general), ("fast", fast)):
-                t0 = time.perf_counter()
-                term.hessian(x)
-                times[key].append(time.perf_counter() - t0)
-        tg, tf = (statistics.median(times[k]) * 1e3 for k in ("general", "fast"))
+        tg, tf = _interleaved(general.hessian, fast.hessian, x, args.repeat)
         print(f"{name:22s} {tg:13.1f} {tf:15.1f} {tg / tf:8.2f}x {diff:13.1e}")
         gradients[name] = (fast, general)
     print("\nenergy and gradient (value_and_gradient):")
@@ -67,13 +72,8 @@ def main() -> None:
     for name, (fast, general) in gradients.items():
         (e_f, g_f), (e_g, g_g) = fast.value_and_gradient(x), general.value_and_gradient(x)
         diff = max(abs(e_f - e_g) / abs(e_g), float(np.abs(g_f - g_g).max() / np.abs(g_g).max()))
-        times = {"general": [], "fast": []}
-        for _ in range(args.repeat):
-            for key, term in (("general", general), ("fast", fast)):
-                t0 = time.perf_counter()
-                term.value_and_gradient(x)
-                times[key].append(time.perf_counter() - t0)
-        tg, tf = (statistics.median(times[k]) * 1e3 for k in ("general", "fast"))
+        tg, tf = _interleaved(general.value_and_gradient, fast.value_and_gradient, x,
+                              args.repeat)  # fmt: skip
         print(f"{name:22s} {tg:13.1f} {tf:15.1f} {tg / tf:8.2f}x {diff:13.1e}")
 
 

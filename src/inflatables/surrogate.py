@@ -165,14 +165,10 @@ class Surrogate:
                 if model is None or not test.any():
                     continue
                 mean, std = model.predict(self.unit(self.x[test]), return_std=True)
-                if q == "k0_over_t":
-                    err = np.exp(mean) / y[test] - 1.0
-                    scale = std  # relative, to first order
-                else:
-                    err = mean - y[test]
-                    scale = std
+                # k0/t: a relative error, against the log's std (relative, to first order)
+                err = np.exp(mean) / y[test] - 1.0 if q == "k0_over_t" else mean - y[test]
                 errors.extend(err.tolist())
-                inside.extend((np.abs(err) <= 2 * np.maximum(scale, 1e-300)).tolist())
+                inside.extend((np.abs(err) <= 2 * np.maximum(std, 1e-300)).tolist())
             if errors:
                 out[q] = {"rms": float(math.sqrt(np.mean(np.square(errors)))),
                           "max": float(np.max(np.abs(errors))),
