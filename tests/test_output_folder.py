@@ -143,16 +143,17 @@ def test_check_names_the_problem():
         output_folder.check_output_folder(Path(__file__))
 
 
-def _start_long_run(out: Path) -> subprocess.Popen:
+def _start_long_run(out: Path, env: dict | None = None, after: float = 3.0) -> subprocess.Popen:
     args = [sys.executable, "-m", "inflatables.cli", "simulate", "--model", "yeoh",
             "--mesh-size", "2", "--pressures", "0:1:11psi", "--jobs", "2", "--no-vtu",
             "--quiet", "--out", str(out)]  # fmt: skip
-    proc = subprocess.Popen(args, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(args, stderr=subprocess.PIPE, text=True,
+                            env=None if env is None else {**os.environ, **env})  # fmt: skip
     lock = out.parent / f".{out.name}.lock"
     deadline = time.time() + 60
     while not lock.exists() and time.time() < deadline:
         time.sleep(0.05)
-    time.sleep(3)  # into the computation (the compressions run in two workers)
+    time.sleep(after)  # into the computation
     return proc
 
 
@@ -161,15 +162,25 @@ def _workers_of(out: Path) -> list[str]:
     return found.stdout.split()
 
 
-def test_sigterm_ends_a_run_cleanly(tmp_path):
-    """A scheduler's SIGTERM (as Ctrl-C): exit 130, the lock released, nothing written,
-    no worker left computing."""
-    out = tmp_path / "out"
-    proc = _start_long_run(out)
+@pytest.mark.parametrize("when", ["compiling", "inflating", "compressing"])
+def test_sigterm_ends_a_run_cleanly(tmp_path, when):
+    """A scheduler's SIGTERM (as Ctrl-C): exit 130 within seconds, the lock released,
+    nothing written, no worker left computing. Also while Numba compiles the kernels (an
+    empty cache: a fresh install's first run), where a handler that raised used to be
+    swallowed by llvmlite, crash the process or hang it (the interrupts module)."""
+    run = tmp_path / "run"
+    run.mkdir()
+    out = run / "out"
+    cold = {"NUMBA_CACHE_DIR": str(tmp_path / "numba")} if when == "compiling" else None
+    proc = _start_long_run(out, cold, after={"compiling": 2.0, "inflating": 0.3,
+                                             "compressing": 8.0}[when])  # fmt: skip
+    assert proc.poll() is None, "the run ended before the signal: make it longer"
     proc.send_signal(signal.SIGTERM)
+    sent = time.time()
     assert proc.wait(60) == 130 and "interrupted" in proc.stderr.read()
+    assert time.time() - sent < 20, "the run took too long to stop"
     time.sleep(0.5)
-    assert os.listdir(tmp_path) == [] and _workers_of(out) == []
+    assert os.listdir(run) == [] and _workers_of(out) == []
 
 
 def test_a_killed_run_leaves_no_workers_and_the_folder_usable(tmp_path):

@@ -8,10 +8,9 @@ cannot hold, a minimiser that did not converge, a meshing failure).
 from __future__ import annotations
 
 import argparse
-import signal
 import sys
 
-from . import __version__
+from . import __version__, interrupts
 from .commands import analyze as analyze_command
 from .commands import calibrate as calibrate_command
 from .commands import export as export_command
@@ -53,16 +52,14 @@ def main(argv: list[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # --help, or an option argparse refused (it printed why)
         return int(exc.code or 0)
-    previous = signal.signal(signal.SIGTERM, _terminated)  # clean up as for Ctrl-C
     try:
-        return COMMANDS[args.command].run(args)
+        with interrupts.handling_signals():  # Ctrl-C and SIGTERM stop at a safe point
+            return COMMANDS[args.command].run(args)
     except Exception as exc:
         if not _interrupted(exc):
             raise
     except KeyboardInterrupt:
         pass
-    finally:
-        signal.signal(signal.SIGTERM, previous)
     print(f"inflatables {args.command}: interrupted; nothing was written (cases a study "
           "finished stay in its cache)", file=sys.stderr)  # fmt: skip
     return 130
@@ -76,10 +73,6 @@ def _interrupted(exc: BaseException | None) -> bool:
             return True
         exc = exc.__cause__ or exc.__context__
     return False
-
-
-def _terminated(signum, frame) -> None:
-    raise KeyboardInterrupt
 
 
 if __name__ == "__main__":  # pragma: no cover

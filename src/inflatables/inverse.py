@@ -42,6 +42,7 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 from scipy.optimize import least_squares
 
+from . import interrupts
 from .fabrication import Fabrication
 from .geometry import TypeI, TypeII
 from .laws import get_law
@@ -309,8 +310,12 @@ def calibrate(
         todo = [x for x in points if x.tobytes() not in cache]
         tasks = [task for x in todo for task in tasks_for(x)]
         if tasks:
-            results = (list(executor.map(run_forward, tasks)) if executor is not None
-                       else [run_forward(t) for t in tasks])  # fmt: skip
+            if executor is not None:  # waits that see Ctrl-C and SIGTERM (interrupts)
+                futures = [executor.submit(run_forward, t) for t in tasks]
+                list(interrupts.as_completed(futures))
+                results = [f.result() for f in futures]
+            else:
+                results = [run_forward(t) for t in tasks]
             runs += len(tasks)
             for i, x in enumerate(todo):
                 chunk = results[i * len(targets) : (i + 1) * len(targets)]
@@ -356,6 +361,10 @@ def calibrate(
             )
         jac = jacobian(res.x)  # evaluated already where the fit ended (cached)
         k_fit, k_start = evaluate([res.x, x0])
+    except BaseException:
+        if own and isinstance(executor, ProcessPoolExecutor):  # stop the runs going on
+            interrupts.stop_workers(executor)
+        raise
     finally:
         if own and executor is not None:
             executor.shutdown()

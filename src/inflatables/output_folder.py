@@ -32,6 +32,8 @@ import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
+from . import interrupts
+
 MARKER = "inputs.json"
 JOURNAL = ".inflatables-publishing.json"
 #: Folders this process holds: POSIX locks do not conflict within one process.
@@ -262,8 +264,10 @@ class Reservation:
         """
         tmp = None
         try:
+            interrupts.check()  # a run stopped by Ctrl-C or SIGTERM writes nothing
             tmp = self._stage()
             write(tmp)
+            interrupts.check()
             self._publish(tmp)
             return self.out
         except OSError as exc:

@@ -34,6 +34,7 @@ from functools import partial
 import numba
 import numpy as np
 
+from . import interrupts
 from .analysis import fit_stiffness, rigid_align, top_fraction_mean
 from .contracts import BuiltModel, ContactTerm, ParticleModel, ParticleSpec
 from .energy import Total
@@ -487,21 +488,11 @@ def _moved(contact: ContactTerm, moving: str, left0: float | None, right0: float
 
 
 def _worker_init() -> None:
-    """Worker initialiser: the run that forked this worker handles Ctrl-C and SIGTERM (it
-    ends the pool), and the worker ends when that run dies, however it dies (Linux's
-    PR_SET_PDEATHSIG), so a killed run leaves no orphan computing on. Parallel kernels
+    """Worker initialiser (:func:`inflatables.interrupts.worker_init`: the run that forked
+    this worker handles Ctrl-C and SIGTERM, and the worker dies with it). Parallel kernels
     run on one thread in a worker (the processes already use the cores)."""
-    import signal
-
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    interrupts.worker_init()
     numba.set_num_threads(1)  # the sweeps share the cores: no threads within each
-    try:
-        import ctypes
-
-        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
-    except (OSError, AttributeError):
-        pass
 
 
 def _compress_task(exp: Experiment, task: tuple[int, float, np.ndarray]) -> tuple[int, Sweep]:
@@ -518,7 +509,9 @@ def compress_all(exp: Experiment, inflated: list[Inflated], jobs: int, tick) -> 
         ctx = multiprocessing.get_context("fork")
         pool = ctx.Pool(min(jobs, len(tasks)), initializer=_worker_init)
         try:
-            for i, sweep in pool.imap_unordered(partial(_compress_task, exp), tasks):
+            results = pool.imap_unordered(partial(_compress_task, exp), tasks)
+            for _ in tasks:  # waits that see Ctrl-C and SIGTERM (interrupts module)
+                i, sweep = interrupts.next_result(results)
                 sweeps[i] = sweep
                 tick(len(exp.closures))
             pool.close()

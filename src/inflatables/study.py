@@ -25,13 +25,13 @@ import json
 import os
 import time
 from collections.abc import Callable, Sequence
-from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from . import __version__
+from . import __version__, interrupts
 from .contracts import ParticleModel
 from .geometry import TypeI, TypeII
 from .protocol import PressureLimitError
@@ -224,14 +224,19 @@ def run_study(
                     bar.update(1)
         elif todo:
             own = executor is None
-            pool = executor or ProcessPoolExecutor(max_workers=min(jobs, len(todo)))
+            pool = executor or ProcessPoolExecutor(max_workers=min(jobs, len(todo)),
+                                                   initializer=interrupts.worker_init)
             try:
                 futures = {pool.submit(task or run_case, cases[i]): i for i in todo}
-                for future in as_completed(futures):
+                for future in interrupts.as_completed(futures):  # sees Ctrl-C and SIGTERM
                     i = futures[future]
                     results[i] = _store(paths[i], future.result())
                     if bar:
                         bar.update(1)
+            except BaseException:
+                if own and isinstance(pool, ProcessPoolExecutor):  # an error, Ctrl-C or
+                    interrupts.stop_workers(pool)  # SIGTERM: stop the cases running now
+                raise
             finally:
                 if own:
                     pool.shutdown(cancel_futures=True)

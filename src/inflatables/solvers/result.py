@@ -6,6 +6,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import interrupts
+
 
 class ConvergenceError(RuntimeError):
     """A minimiser stopped before reaching its force tolerance; its state is not an
@@ -61,9 +63,11 @@ def stop_reason(
     max_time: float,
     what: str = "max_iter",
 ) -> str | None:
-    """Why a minimiser must stop before converging, or None to go on."""
+    """Why a minimiser must stop before converging, or None to go on. Also the
+    minimisers' safe point for Ctrl-C and SIGTERM (:func:`inflatables.interrupts.check`)."""
     import time
 
+    interrupts.check()
     if not np.isfinite(fmax):
         return "diverged: the energy or a force is not finite"
     if iterations >= max_iter:

@@ -1,0 +1,65 @@
+"""The interrupts module: Ctrl-C and SIGTERM recorded by the handler, raised at safe points."""
+
+from __future__ import annotations
+
+import os
+import signal
+import time
+from concurrent.futures import ThreadPoolExecutor
+
+import pytest
+
+from inflatables import interrupts
+from inflatables.solvers.result import stop_reason
+
+
+def test_a_signal_is_recorded_and_raised_at_the_next_safe_point():
+    before = signal.getsignal(signal.SIGTERM)
+    with interrupts.handling_signals():
+        interrupts.check()  # nothing requested: goes on
+        os.kill(os.getpid(), signal.SIGTERM)  # the handler runs here and does not raise
+        assert interrupts.requested()
+        with pytest.raises(interrupts.Interrupted, match="SIGTERM"):
+            stop_reason(1.0, 0, 10, time.perf_counter(), 60.0)  # a minimiser's iteration
+    assert not interrupts.requested()  # cleared with the block
+    assert signal.getsignal(signal.SIGTERM) is before
+    interrupts.check()
+
+
+def test_a_second_ctrl_c_raises_at_once():
+    with interrupts.handling_signals():
+        os.kill(os.getpid(), signal.SIGINT)
+        with pytest.raises(interrupts.Interrupted, match="SIGINT"):
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(1)  # not reached: the handler raised
+
+
+def test_a_wait_on_workers_sees_the_request():
+    with interrupts.handling_signals(), ThreadPoolExecutor(1) as pool:
+        slow = pool.submit(time.sleep, 3.0)
+        fast = pool.submit(lambda: 1)
+        start = time.perf_counter()
+        os.kill(os.getpid(), signal.SIGTERM)
+        with pytest.raises(interrupts.Interrupted):
+            list(interrupts.as_completed([slow, fast]))
+        assert time.perf_counter() - start < 1.0  # within a poll, not after the slow one
+
+
+def test_as_completed_yields_every_future():
+    with ThreadPoolExecutor(2) as pool:
+        futures = [pool.submit(pow, 2, n) for n in range(5)]
+        assert sorted(f.result() for f in interrupts.as_completed(futures)) == [1, 2, 4, 8, 16]
+
+
+def test_a_study_pool_is_stopped_without_waiting_for_its_cases():
+    from concurrent.futures import ProcessPoolExecutor
+
+    pool = ProcessPoolExecutor(2, initializer=interrupts.worker_init)
+    futures = [pool.submit(time.sleep, 30.0) for _ in range(3)]
+    time.sleep(0.5)
+    processes = list(pool._processes.values())
+    start = time.perf_counter()
+    interrupts.stop_workers(pool)
+    assert time.perf_counter() - start < 10.0
+    assert all(not p.is_alive() for p in processes)
+    assert futures[2].cancelled() or futures[2].done()
