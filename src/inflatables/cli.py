@@ -13,6 +13,7 @@ import sys
 from . import __version__, interrupts
 from .commands import analyze as analyze_command
 from .commands import calibrate as calibrate_command
+from .commands import design as design_command
 from .commands import export as export_command
 from .commands import material as material_command
 from .commands import reproduce as reproduce_command
@@ -25,6 +26,7 @@ COMMANDS = {
     "analyze": analyze_command,
     "study": study_command,
     "sweep": sweep_command,
+    "design": design_command,
     "reproduce": reproduce_command,
     "material": material_command,
     "calibrate": calibrate_command,

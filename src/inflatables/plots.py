@@ -192,3 +192,34 @@ def plot_study_bands(bands: dict, path: Path, title: str = "") -> None:
         fig.suptitle(title, fontsize=9)
     fig.savefig(path, dpi=150)
     plt.close(fig)
+
+
+def plot_design(curves: list[dict], targets: list[tuple[str, float | None, float, float]],
+                path: Path) -> None:  # fmt: skip
+    """Candidates' k/k0(p) and R/R0(p): the surrogate's mean with a band of 2 std (lines)
+    and the full model's values (markers); the targets as bars at their pressures.
+    ``curves``: dicts with label, p (kPa), and per quantity mean, std, verified (arrays);
+    ``targets``: (quantity, pressure kPa, low, high)."""
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4), constrained_layout=True)
+    for ax, q, label in zip(axes, ("k_over_k0", "R_over_R0"), ("k / k0", "R / R0"),
+                            strict=True):  # fmt: skip
+        for i, c in enumerate(curves):
+            p, mean, std = c["p"], c[q]["mean"], c[q]["std"]
+            ax.plot(p, mean, color=f"C{i}", label=c["label"])
+            ax.fill_between(p, mean - 2 * std, mean + 2 * std, color=f"C{i}", alpha=0.2, lw=0)
+            v = c[q].get("verified")
+            if v is not None:
+                ax.plot(p, v, "o", color=f"C{i}", mfc="none")
+        for quantity, at, low, high in targets:
+            if quantity == q:
+                lo = low if np.isfinite(low) else ax.get_ylim()[0]
+                hi = high if np.isfinite(high) else ax.get_ylim()[1]
+                ax.plot([at, at], [lo, hi], color="k", lw=3, alpha=0.5)
+        ax.axhline(1.0, color="0.6", lw=0.8, ls=":")
+        _pressure_axis(ax)
+        ax.set_ylabel(label)
+    axes[0].legend(fontsize=7)
+    fig.suptitle("lines: the atlas's surrogate (band: 2 std); circles: the full model; "
+                 "black bars: the targets", fontsize=9)  # fmt: skip
+    fig.savefig(path, dpi=150)
+    plt.close(fig)

@@ -1,0 +1,261 @@
+"""Inverse design: targets, the design question, the search on a surrogate of a known
+function, the scale-free protocol, and the command on the shipped atlas with the full
+model's verification."""
+
+from __future__ import annotations
+
+import csv
+import math
+
+import numpy as np
+import pytest
+
+from inflatables.cli import main
+from inflatables.design import (
+    DesignError,
+    Fabrication,
+    Problem,
+    _log_interval,
+    design,
+    load_atlas,
+    parse_fixes,
+    parse_target,
+    scaled_protocol,
+    search,
+    shipped_atlas,
+    with_design,
+)
+from inflatables.designspace import DesignSpace
+from inflatables.surrogate import Surrogate
+from inflatables.units import psi_to_kpa
+
+PSI = float(psi_to_kpa(1.0))
+
+
+def test_targets_parse_every_form_with_units():
+    t = parse_target("k_over_k0@1psi=1.3+-0.03")
+    assert (t.quantity, t.low, t.high) == ("k_over_k0", pytest.approx(1.27), pytest.approx(1.33))
+    assert t.pressure_kpa == pytest.approx(6.894757, rel=1e-6)
+    assert t.key == "k_over_k0@6.895kPa"
+    r = parse_target("R_over_R0@0.4psi>=1.05")
+    assert (r.low, r.high) == (1.05, math.inf) and r.met(1.06) and not r.met(1.04)
+    k = parse_target("k0_N_per_mm=0.1:0.2")
+    assert (k.pressure_kpa, k.low, k.high) == (None, 0.1, 0.2)
+    assert parse_target("k_N_per_mm@3kPa<=0.5").high == 0.5
+    assert k.miss(0.25) == pytest.approx(0.05) and k.miss(0.15) == 0.0
+
+
+@pytest.mark.parametrize("expr, message", [
+    ("stiffness@1psi=1+-0.1", "unknown quantity 'stiffness'"),
+    ("k_over_k0@1=1.3+-0.03", "needs a unit"),
+    ("k_over_k0=1.3+-0.03", "needs a pressure"),
+    ("k0_N_per_mm@1psi=0.1:0.2", "takes no @pressure"),
+    ("k_over_k0@1psi=1.3", "give a tolerance"),
+    ("k_over_k0@1psi=1.3+-0", "tolerance must be > 0"),
+    ("k0_N_per_mm=0.2:0.1", "low < high"),
+    ("k_over_k0@1psi=abc+-0.1", "'abc' is not a number"),
+    ("k_over_k0 1.3", "expected QUANTITY"),
+])  # fmt: skip
+def test_a_bad_target_says_what_is_wrong(expr, message):
+    with pytest.raises(DesignError, match=message):
+        parse_target(expr)
+
+
+def test_fixes_name_lengths_or_ratios_of_the_type():
+    assert parse_fixes("R=20, H=10", "II") == {"R": 20.0, "H": 10.0}
+    assert parse_fixes({"Ra_over_t": 6}, "II") == {"Ra_over_t": 6.0}
+    with pytest.raises(DesignError, match="allowed for type I: t, R, H, r"):
+        parse_fixes("Ra=3", "I")
+    with pytest.raises(DesignError, match="give one of them"):
+        parse_fixes("R=20,R_over_t=10", "I")
+    with pytest.raises(DesignError, match="must be a finite length"):
+        parse_fixes("t=0", "I")
+
+
+def test_the_log_probability_of_an_interval_is_right_in_the_tails():
+    from scipy.stats import norm
+
+    mean = np.array([0.0, 0.0, 10.0, -10.0, 0.0])
+    std = np.ones(5)
+    low = np.array([-1.0, 2.0, -np.inf, 11.0, 30.0])
+    high = np.array([1.0, 3.0, 0.0, np.inf, 31.0])
+    got = _log_interval(mean, std, low, high)
+    direct = np.log(norm.cdf(high[:2]) - norm.cdf(low[:2]))
+    assert got[:2] == pytest.approx(direct, rel=1e-12)
+    assert got[2] == pytest.approx(norm.logcdf(-10.0), rel=1e-10)  # far below: finite
+    assert got[3] == pytest.approx(norm.logcdf(-21.0), rel=1e-10)
+    assert np.isfinite(got[4]) and got[4] < -400
+
+
+def _known_surrogate() -> Surrogate:
+    """A type I surrogate of a known function: k/k0 at p rises with r/t and falls with R/t,
+    R/R0 = 1 + 0.01 H/t p/psi, k0/t = 0.03 (R/t)/(H/t)^0.5."""
+    space = DesignSpace("I", {"r_over_t": (0.0, 2.0), "R_over_t": (3.0, 8.0),
+                              "H_over_t": (3.0, 8.0)})  # fmt: skip
+    x = space.scaled(space.unit_sample(64, seed=1))
+    p = [0.25 * PSI, 0.5 * PSI, 0.75 * PSI, PSI]
+    values = {"k0_over_t": 0.03 * x[:, 1] / np.sqrt(x[:, 2]), "p_max": np.full(len(x), PSI)}
+    for at in p:
+        values[f"k_over_k0@{at:g}"] = 1 + (0.1 * x[:, 0] - 0.02 * x[:, 1]) * at / PSI
+        values[f"R_over_R0@{at:g}"] = 1 + 0.01 * x[:, 2] * at / PSI
+    info = {"particle": "I", "model": {}, "mesh_per_t": 1.0}
+    return Surrogate(space.bounds, x, values, info).fit()
+
+
+def true_k_over_k0(ratios, p_kpa):
+    return 1 + (0.1 * ratios["r_over_t"] - 0.02 * ratios["R_over_t"]) * p_kpa / PSI
+
+
+def test_the_search_finds_designs_that_truly_meet_the_targets():
+    s = _known_surrogate()
+    targets = [parse_target("k_over_k0@1psi=1.1+-0.01"), parse_target("R_over_R0@1psi>=1.05"),
+               parse_target("k0_N_per_mm=0.12:0.16")]  # fmt: skip
+    found = search(Problem(s, "I", targets, fixes={"R": 12.0}), n=3)
+    assert len(found) == 3
+    for c in found:
+        assert c.lengths()["R_mm"] == pytest.approx(12.0)  # the fix holds
+        assert abs(true_k_over_k0(c.ratios, PSI) - 1.1) <= 0.012
+        assert 1 + 0.01 * c.ratios["H_over_t"] >= 1.05 - 1e-3
+        k0 = 0.03 * c.ratios["R_over_t"] / math.sqrt(c.ratios["H_over_t"]) * c.thickness
+        assert 0.12 - 2e-3 <= k0 <= 0.16 + 2e-3
+        assert 1.0 <= c.thickness <= 4.0
+    assert found[0].log_probability >= found[-1].log_probability
+
+
+def test_an_unreachable_target_ranks_the_closest_design_first():
+    s = _known_surrogate()  # k/k0 at 1 psi reaches at most 1 + 0.2 - 0.06 = 1.14
+    problem = Problem(s, "I", [parse_target("k_over_k0@1psi=1.5+-0.01")])
+    best = search(problem, n=1)[0]
+    assert best.predicted["k_over_k0@6.895kPa"] == pytest.approx(1.14, abs=0.01)
+    assert not problem.targets[0].met(best.predicted["k_over_k0@6.895kPa"])
+
+
+def test_fabrication_and_fixes_that_leave_no_wall_are_refused_with_the_ranges():
+    s = _known_surrogate()
+    target = [parse_target("k_over_k0@1psi=1.1+-0.01")]
+    with pytest.raises(DesignError, match="no wall thickness t satisfies the walls 1-4 mm"):
+        Problem(s, "I", target, fixes={"R": 50.0})  # R/t = 50/4 > 8 at the thickest wall
+    with pytest.raises(DesignError, match="beyond the atlas's pressures"):
+        Problem(s, "I", [parse_target("k_over_k0@2psi=1.1+-0.01")])
+    with pytest.raises(DesignError, match="outside the atlas's"):
+        Problem(s, "I", target, fixes={"r_over_t": 3.0})
+    with pytest.raises(DesignError, match="min_wall <= max_wall"):
+        Fabrication(3.0, 2.0)
+    problem = Problem(s, "I", target, fabrication=Fabrication(min_fillet=3.0))
+    for c in search(problem, n=2):
+        assert c.ratios["r_over_t"] * c.thickness >= 3.0 - 1e-9
+
+
+def test_a_verified_design_joins_the_training_data():
+    s = _known_surrogate()
+    table = {"pressure_kPa": [0.0, 0.25 * PSI, 0.5 * PSI, 0.75 * PSI, PSI],
+             "k_N_per_mm": [0.2, 0.21, 0.22, 0.23, 0.24],
+             "radius_mm": [10.0, 10.1, 10.2, 10.3, 10.4]}  # fmt: skip
+    result = {"inputs": {"particle": {"thickness_mm": 2.0}}, "table": table}
+    more = with_design(s, {"r_over_t": 1.0, "R_over_t": 5.0, "H_over_t": 5.0}, result)
+    assert len(more.x) == len(s.x) + 1
+    assert more.values["k0_over_t"][-1] == pytest.approx(0.1)
+    assert more.values[f"k_over_k0@{PSI:g}"][-1] == pytest.approx(1.2)
+    assert more.values[f"R_over_R0@{0.5 * PSI:g}"][-1] == pytest.approx(1.02)
+    assert more.values["p_max"][-1] == pytest.approx(PSI)
+
+
+def test_the_scaled_protocol_makes_the_atlas_scale_free():
+    """k0/t, k/k0 and R/R0 of one shape at t = 1 mm and 2 mm (the atlas's protocol scaled
+    with t: closure t, steps 0.175 t; meshes of size t): the same within the meshes'
+    scatter (measured 0.2-0.4% on k0/t; under the fixed 2 mm closure it moves by 30%)."""
+    from inflatables.models.continuum import ContinuumModel
+    from inflatables.study import Case, run_case
+
+    assert scaled_protocol(2.0) == ()
+    out = {}
+    for t in (1.0, 2.0):
+        particle = DesignSpace("I", thickness=t).particle(
+            {"r_over_t": 1.0, "R_over_t": 5.0, "H_over_t": 5.0})
+        case = Case(particle, ContinuumModel(), (0.0, 0.25 * PSI), mesh_size=t,
+                    protocol=scaled_protocol(t))  # fmt: skip
+        table = run_case(case)["table"]
+        out[t] = (table["k_N_per_mm"][0] / t, table["k_over_k0"][1],
+                  table["radius_mm"][1] / table["radius_mm"][0])  # fmt: skip
+    assert out[1.0][0] == pytest.approx(out[2.0][0], rel=0.01)
+    assert out[1.0][1] == pytest.approx(out[2.0][1], abs=0.003)
+    assert out[1.0][2] == pytest.approx(out[2.0][2], abs=0.001)
+
+
+def test_the_shipped_atlases_load():
+    for kind in ("I", "II"):
+        s = load_atlas(kind)
+        assert (shipped_atlas(kind) / "atlas.csv").is_file()
+        assert s.info["particle"] == kind and len(s.x) >= 40
+        assert "k0_over_t" in s.quantities and f"k_over_k0@{PSI:g}" in s.quantities
+    with pytest.raises(DesignError, match="made for type I particles, not type II"):
+        load_atlas("II", shipped_atlas("I"))
+
+
+def test_design_verifies_on_the_shipped_atlas_and_writes_the_contract(tmp_path, capsys):
+    """The command end to end: type I, k/k0 at 1 psi within 1.1 +- 0.02 and k0 in
+    0.1-0.2 N/mm; the best candidate verified with the full model (at its own t) lands
+    within the surrogate's 3 std and meets the targets."""
+    out = tmp_path / "d"
+    code = main(["design", "--particle", "I", "--target", "k_over_k0@1psi=1.1+-0.02",
+                 "--target", "k0_N_per_mm=0.1:0.2", "--verify", "1", "--quiet",
+                 "--out", str(out)])  # fmt: skip
+    assert code == 0, capsys.readouterr().err
+    rows = list(csv.DictReader((out / "candidates.csv").open()))
+    assert len(rows) == 5 and [r["rank"] for r in rows] == ["1", "2", "3", "4", "5"]
+    for column in ("r_over_t", "R_over_t", "H_over_t", "t_mm", "R_mm", "H_mm", "r_mm",
+                   "predicted:k_over_k0@6.895kPa", "predicted_std:k0_N_per_mm",
+                   "verified:k_over_k0@6.895kPa", "meets_targets"):  # fmt: skip
+        assert column in rows[0]
+    best = rows[0]
+    for q in ("k_over_k0@6.895kPa", "k0_N_per_mm"):
+        predicted, std = float(best[f"predicted:{q}"]), float(best[f"predicted_std:{q}"])
+        assert abs(float(best[f"verified:{q}"]) - predicted) <= 3 * std
+    assert best["meets_targets"] == "true" and rows[1]["verified:k0_N_per_mm"] == ""
+    assert float(best["R_mm"]) == pytest.approx(float(best["R_over_t"]) * float(best["t_mm"]))
+    page = (out / "report.html").read_text()
+    assert "candidates.csv" in page and "data:image/png;base64" in page
+    assert (out / "surrogate.json").is_file() and (out / "verifications.csv").is_file()
+
+
+def test_a_surrogate_that_misses_is_corrected_in_a_second_round(tmp_path):
+    """A surrogate told k/k0 is 0.08 higher everywhere than it is: its candidate's
+    verification misses by more than 2 std, joins the training data, and the second
+    round's search uses it."""
+    s = load_atlas("I")
+    lied = {q: v + 0.08 if q.startswith("k_over_k0") else v for q, v in s.values.items()}
+    wrong = Surrogate(s.bounds, s.x, lied, s.info, s.thetas)
+    problem = Problem(wrong, "I", [parse_target("k_over_k0@1psi=1.1+-0.01")],
+                      fixes={"t": 2.0, "H_over_t": 5.0})  # fmt: skip
+    result = design(problem, verify=1, rounds=2, n=2, cache=tmp_path / "cache")
+    assert "1 missed the surrogate's prediction" in result.rounds[0]
+    assert "added 1 verified designs" in result.rounds[1]
+    assert len(result.surrogate.x) == len(s.x) + 1
+    assert [c.round for c in result.verifications] == [1, 2]
+
+
+def test_bad_input_exits_2_and_writes_nothing(tmp_path, capsys):
+    out = tmp_path / "d"
+    assert main(["design", "--particle", "II", "--target", "k_over_k0@1psi=1.3",
+                 "--out", str(out)]) == 2  # fmt: skip
+    assert "give a tolerance" in capsys.readouterr().err
+    assert main(["design", "--particle", "II", "--out", str(out)]) == 2
+    assert "no targets" in capsys.readouterr().err
+    bad = tmp_path / "t.toml"
+    bad.write_text("targets = [\"k0_N_per_mm=0.1:0.2\"]\nfixes = {R = 20}\n")
+    assert main(["design", "--particle", "II", "--targets-file", str(bad), "--out",
+                 str(out)]) == 2  # fmt: skip
+    assert "unknown keys fixes" in capsys.readouterr().err
+    assert not out.exists() and list(tmp_path.iterdir()) == [bad]
+
+
+def test_a_targets_file_gives_the_question(tmp_path, capsys):
+    spec = tmp_path / "targets.toml"
+    spec.write_text('particle = "II"\ntargets = ["k0_N_per_mm=0.05:0.1", '
+                    '"R_over_R0@0.5psi>=1.0"]\nfix = {R = 24}\nverify = 0\n')  # fmt: skip
+    out = tmp_path / "d"
+    assert main(["design", "--targets-file", str(spec), "--out", str(out)]) == 0
+    rows = list(csv.DictReader((out / "candidates.csv").open()))
+    assert all(float(r["R_mm"]) == pytest.approx(24.0) for r in rows)
+    assert "Ra_mm" in rows[0] and rows[0]["verified:k0_N_per_mm"] == ""
+    assert "searched the atlas" in capsys.readouterr().out
