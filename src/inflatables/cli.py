@@ -15,6 +15,7 @@ from .commands import analyze as analyze_command
 from .commands import calibrate as calibrate_command
 from .commands import design as design_command
 from .commands import export as export_command
+from .commands import maps as maps_command
 from .commands import material as material_command
 from .commands import reproduce as reproduce_command
 from .commands import simulate as simulate_command
@@ -27,6 +28,7 @@ COMMANDS = {
     "study": study_command,
     "sweep": sweep_command,
     "design": design_command,
+    "maps": maps_command,
     "reproduce": reproduce_command,
     "material": material_command,
     "calibrate": calibrate_command,

@@ -323,18 +323,27 @@ class Problem:
                 x[:, j] = lo + col[n] * (hi - lo)
         return x, t
 
-    def feasible(self, x: np.ndarray, t: np.ndarray) -> np.ndarray:
-        """Which designs make a particle (the geometry's rules) that can be moulded."""
+    def feasible(self, x: np.ndarray, t: np.ndarray, full: bool = False) -> np.ndarray:
+        """Which designs can be moulded and make a particle: by the ratios' rules
+        (``geometry.check_ratios``, microseconds), or with ``full`` by building the
+        particle (which also measures the corner wall between the fillets: 0.1-0.8 s a
+        type II design, so the search checks it on its final candidates only)."""
+        from .geometry import check_ratios
+
         names = self.surrogate.names
         space = DesignSpace(self.kind)
         ok = np.ones(len(t), dtype=bool)
         for i in range(len(t)):
-            ratios = dict(zip(names, x[i], strict=True))
+            ratios = dict(zip(names, map(float, x[i]), strict=True))
             if ratios["r_over_t"] * t[i] < self.fab.min_fillet * (1 - 1e-12):
                 ok[i] = False
                 continue
             try:
-                space.particle(ratios)
+                if full:
+                    space.particle(ratios)
+                else:
+                    check_ratios(ratios["r_over_t"], ratios["H_over_t"], ratios["R_over_t"],
+                                 ratios.get("Ra_over_t"))  # fmt: skip
             except (GeometryError, ValueError):
                 ok[i] = False
         return ok
@@ -483,9 +492,9 @@ def _search(problem: Problem, n: int, seed: int, round_: int) -> list[Candidate]
     polished.sort(key=lambda item: item[0])
     out: list[np.ndarray] = []
     for value, u in polished:
-        if value >= INFEASIBLE:
+        if value >= INFEASIBLE or not distinct(u, out):
             continue
-        if distinct(u, out):
+        if problem.feasible(*problem.decode(u[None, :]), full=True)[0]:
             out.append(u)
         if len(out) == n:
             break

@@ -7,8 +7,8 @@ crashes), inside multiprocessing's bookkeeping (where a pool left half-updated h
 (:func:`handling_signals`), and the run raises :class:`Interrupted` where it is safe to stop:
 every iteration of a minimiser (:func:`check`, from ``solvers.result.stop_reason``), every
 wait on worker processes (:func:`as_completed`, :func:`next_result`), and before an output
-folder is published (``output_folder.Reservation.publish``). A second Ctrl-C raises at
-once, for a run stuck where no safe point comes.
+folder is published (``output_folder.Reservation.publish``). A second Ctrl-C or SIGTERM
+raises at once, for a run stuck where no safe point comes.
 
 Outside :func:`handling_signals` (a library caller, a notebook) nothing is installed and
 Python's own Ctrl-C stays as it is; :func:`check` is then a read of one flag.
@@ -48,8 +48,8 @@ def check() -> None:
 
 def _record(signum: int, frame) -> None:
     global _requested
-    if _requested is not None and signum == signal.SIGINT:  # a second Ctrl-C: stop now
-        raise Interrupted("SIGINT")
+    if _requested is not None:  # a second Ctrl-C or SIGTERM: stop now, wherever it is
+        raise Interrupted(signal.Signals(signum).name)
     _requested = signum
 
 
