@@ -4,8 +4,10 @@ At fixed ratios a particle of wall thickness t is the same shape at every t, so 
 closure that scales with the particle, k0 / t, k/k0 and R/R0 should not depend on t. The
 experiments' protocol (the default) closes by 2 mm whatever the size, which is a larger
 strain for a smaller particle. This runs a few designs at t = 1, 2 and 4 mm (mesh = t,
-the sweep's default) under both: the default protocol and a closure of 5% of 2R
-(``max_strain=0.05``), and prints k0/t, k/k0 and R/R0 at the highest pressure.
+the sweep's default) under three protocols: the default, a closure of 5% of 2R
+(``max_strain=0.05``, steps still 0.35 mm), and the experiments' protocol scaled with t
+(closure t, steps 0.175 t: ``inflatables.design.scaled_protocol``, what the atlas and
+the design command use), and prints k0/t, k/k0 and R/R0 at the highest pressure.
 
     .venv/bin/python benchmarks/design_scaling.py [--pressure-psi 0.5]
 """
@@ -15,6 +17,7 @@ from __future__ import annotations
 import argparse
 
 from inflatables import ContinuumModel, TypeI, simulate
+from inflatables.design import scaled_protocol
 from inflatables.units import psi_to_kpa
 
 DESIGNS = ({"r_over_t": 1.0, "R_over_t": 5.0, "h_over_t": 5.0},
@@ -29,9 +32,11 @@ def main() -> None:
     print(f"{'design':32s} {'protocol':14s} {'t (mm)':>6s} {'k0/t (N/mm^2)':>14s} "
           f"{'k/k0':>8s} {'R/R0':>8s}")  # fmt: skip
     for ratios in DESIGNS:
-        for name, protocol in (("2 mm closure", {}), ("5% of 2R", {"max_strain": 0.05})):
+        for name in ("2 mm closure", "5% of 2R", "scaled with t"):
             rows = []
             for t in (1.0, 2.0, 4.0):
+                protocol = {"2 mm closure": {}, "5% of 2R": {"max_strain": 0.05},
+                            "scaled with t": dict(scaled_protocol(t))}[name]  # fmt: skip
                 particle = TypeI.from_ratios(**ratios, thickness=t)
                 res = simulate(particle, ContinuumModel(), [0.0, p], mesh_size=t,
                                protocol=protocol, jobs=2)  # fmt: skip

@@ -1,0 +1,55 @@
+"""How the atlas surrogate's errors fall with the number of designs (issue 14).
+
+For each particle type's shipped atlas, the surrogate is refitted (maximum likelihood)
+on the first n designs of the sweep's Sobol sequence (the order the sweep ran them) and
+its 5-fold cross-validated errors are printed per quantity: relative RMS for k0/t, RMS
+for k/k0 and R/R0 at the sweep's pressures, and the fraction of held-out designs within
+2 predicted standard deviations.
+
+    .venv/bin/python benchmarks/surrogate_learning_curve.py [--particle I II] [--atlas DIR]
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from inflatables.design import load_atlas
+from inflatables.surrogate import Surrogate
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--particle", nargs="+", default=["I", "II"])
+    parser.add_argument("--atlas", default=None, help="an atlas folder (one particle type)")
+    parser.add_argument("--steps", type=int, default=5, help="numbers of designs tried")
+    args = parser.parse_args()
+    for kind in args.particle:
+        full = load_atlas(kind, None if args.atlas is None else Path(args.atlas))
+        total = len(full.x)
+        sizes = sorted({int(v) for v in np.linspace(16, total, args.steps)})
+        quantities = [q for q in full.quantities if q != "p_max"]
+        print(f"type {kind} atlas: {total} designs with results; 5-fold CV, "
+              "RMS (k0/t relative) [fraction within 2 std]")
+        print(f"{'designs':>8s} " + " ".join(f"{q:>22s}" for q in quantities))
+        # n: the held-out designs that hold the quantity's pressure
+        for n in sizes:
+            sub = Surrogate(full.bounds, full.x[:n], {q: v[:n] for q, v in full.values.items()},
+                            full.info).fit()  # fmt: skip
+            cv = sub.cross_validate()
+            cells = []
+            for q in quantities:
+                if q not in cv:
+                    cells.append(f"{'-':>22s}")
+                    continue
+                e = cv[q]
+                value = f"{e['rms']:.2%}" if q == "k0_over_t" else f"{e['rms']:.4f}"
+                cell = f"{value} [{e['within_2_std']:.2f}] n={e['designs']}"
+                cells.append(f"{cell:>22s}")
+            print(f"{n:8d} " + " ".join(cells))
+
+
+if __name__ == "__main__":
+    main()
