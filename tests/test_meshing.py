@@ -99,3 +99,21 @@ def test_an_elliptic_fillet_is_meshed_on_its_ellipse(aspect):
     gap, _ = cKDTree(profile.outline(20_000)).query(np.c_[np.hypot(x[:, 0], x[:, 1]), x[:, 2]])
     assert gap.max() < 1e-3
     assert np.isclose(8 * m.volume(), spec.solid_volume(), rtol=0.01)
+
+
+def test_a_crash_while_meshing_becomes_a_meshing_error_and_the_process_lives():
+    """gmsh can abort the process (a C++ exception in its high-order optimiser); meshing
+    runs in a forked child, so the abort is a MeshingError with its last words."""
+    import os
+
+    from inflatables.meshing import MeshingError, apart
+
+    def crash():
+        os.write(2, b"terminate called: Failed to reach critical value (a test)\n")
+        os.abort()
+
+    with pytest.raises(MeshingError, match=r"aborted while meshing \(signal 6\).*critical value"):
+        apart(crash)
+    assert apart(lambda x: x + 1, 41) == 42
+    with pytest.raises(ValueError, match="sent back"):
+        apart(lambda: (_ for _ in ()).throw(ValueError("sent back")))

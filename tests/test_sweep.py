@@ -121,3 +121,21 @@ def test_the_surrogate_learns_a_smooth_function_and_says_how_well(tmp_path):
     (tmp_path / "bad.json").write_text("{}")
     with pytest.raises(ValueError, match="cannot read the surrogate"):
         Surrogate.load(tmp_path / "bad.json")
+
+
+def test_an_atlas_from_the_cache_alone_records_the_rest_as_pending(tmp_path):
+    """--cached-only computes nothing: the designs not in the cache are pending, with the
+    reason; a cached one is read back as it is."""
+    from inflatables.study import Case
+
+    sweep = _tiny_sweep()
+    cases = [c for c in sweep.cases() if c is not None]
+    stored = {"inputs": cases[0].inputs(), "table": {"pressure_kPa": [0.0]}, "cached": 1}
+    (tmp_path / f"{Case.key(cases[0])}.json").write_text(json.dumps(stored))
+    points, results = run_sweep(sweep, tmp_path, cached_only=True)
+    rows = outcome_rows(points, results)
+    feasible = [o for o in rows["outcome"] if o != "infeasible"]
+    assert feasible[0] == "ok" and set(feasible[1:]) == {"pending"}
+    assert all("not computed yet" in r for r, o in zip(rows["reason"], rows["outcome"],
+                                                       strict=True) if o == "pending")
+    assert len(list(tmp_path.iterdir())) == 1  # nothing computed, nothing added

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import os
 import signal
 from typing import Any
 
@@ -345,6 +346,67 @@ def mesh_particle(
     never remeshed, so they stay as they were.
     """
     check_mesh_options(spec, mesh_size, seed, order, symmetry)
+    return apart(_mesh_particle, spec, mesh_size, seed, order, symmetry)
+
+
+def apart(fn, *args):
+    """``fn(*args)`` in a forked child process, its result (or exception) sent back.
+
+    gmsh aborts the whole process on some internal errors (a C++ exception in its
+    high-order optimiser, "Failed to reach critical value in pass 1 for measure(s):
+    ScaledJac", measured on a type II disc of H/t = 3.2), which no ``try`` can catch: a
+    sweep's worker died with it and its designs were lost. In a child, the abort becomes
+    a :class:`MeshingError` with gmsh's last words. The mesh is the same (the same calls,
+    its arrays pickled back). Where fork is not available, runs in this process."""
+    if not hasattr(os, "fork"):  # pragma: no cover - not on Linux or macOS
+        return fn(*args)
+    import pickle
+    import tempfile
+
+    with tempfile.TemporaryFile() as err:
+        read, write = os.pipe()
+        pid = os.fork()
+        if pid == 0:  # the child: compute, send, and leave without Python's exit handlers
+            try:
+                os.close(read)
+                from . import interrupts
+
+                interrupts.worker_init()
+                import faulthandler
+
+                faulthandler.disable()  # an abort's last words are gmsh's, not a dump
+                os.dup2(err.fileno(), 2)
+                try:
+                    payload = (True, fn(*args))
+                except BaseException as exc:  # sent back to be raised there
+                    payload = (False, exc)
+                try:
+                    data = pickle.dumps(payload)
+                except Exception:  # an exception that does not pickle: its message
+                    data = pickle.dumps((False, MeshingError(str(payload[1]))))
+                with os.fdopen(write, "wb") as pipe:
+                    pipe.write(data)
+            finally:
+                os._exit(0)
+        os.close(write)
+        with os.fdopen(read, "rb") as pipe:
+            data = pipe.read()
+        _, status = os.waitpid(pid, 0)
+        if not data:
+            err.seek(0)
+            words = " ".join(err.read().decode(errors="replace").split()[-40:])
+            code = (f"signal {os.WTERMSIG(status)}" if os.WIFSIGNALED(status)
+                    else f"exit code {os.WEXITSTATUS(status)}")  # fmt: skip
+            raise MeshingError(f"gmsh aborted while meshing ({code}): {words or 'no message'}")
+    ok, value = pickle.loads(data)
+    if ok:
+        return value
+    raise value
+
+
+def _mesh_particle(spec: ParticleSpec, mesh_size: float, seed: int, order: int,
+                   symmetry: str) -> Mesh:  # fmt: skip
+    """:func:`mesh_particle`'s work, in the child process."""
     last: InvalidMeshError | None = None
     for robust in (False, True):
         try:

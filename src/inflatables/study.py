@@ -161,6 +161,25 @@ def _store(path: Path, result: dict) -> dict:
     return json.loads(text)
 
 
+def cached_results(cases: Sequence[Case], cache: Path, retry_failed: bool = False
+                   ) -> list[dict | None]:  # fmt: skip
+    """Each case's result from ``cache``, or None where it is not there (or is a failure
+    and ``retry_failed``, or a foreign or damaged file: computed again)."""
+    results: list[dict | None] = []
+    for case in cases:
+        path = Path(cache) / f"{case.key()}.json"
+        stored = None
+        if path.exists():
+            try:
+                stored = json.loads(path.read_text())
+            except ValueError:
+                stored = None
+            if stored is not None and retry_failed and "failed" in stored:
+                stored = None
+        results.append(stored)
+    return results
+
+
 def in_cache(cases: Sequence[Case], cache: Path, retry_failed: bool = False) -> list[bool]:
     """Which cases :func:`run_study` will serve from ``cache`` rather than compute."""
     out = []
@@ -200,15 +219,7 @@ def run_study(
     cache = Path(cache)
     cache.mkdir(parents=True, exist_ok=True)
     paths = [cache / f"{case.key()}.json" for case in cases]
-    results: list[dict | None] = [None] * len(cases)
-    for i, path in enumerate(paths):
-        if path.exists():
-            try:
-                stored = json.loads(path.read_text())
-            except ValueError:  # a foreign or damaged file: recompute it
-                continue
-            if not (retry_failed and "failed" in stored):
-                results[i] = stored
+    results = cached_results(cases, cache, retry_failed)
     todo = [i for i, r in enumerate(results) if r is None]
     bar = None
     if progress:
@@ -228,8 +239,10 @@ def run_study(
                                                    initializer=interrupts.worker_init)
             try:
                 futures = {pool.submit(task or run_case, cases[i]): i for i in todo}
-                for future in interrupts.as_completed(futures):  # sees Ctrl-C and SIGTERM
-                    i = futures[future]
+                for future in interrupts.as_completed(list(futures)):  # sees Ctrl-C, SIGTERM
+                    # let go of each future once read: a Dask cluster then forgets the
+                    # result, and a worker that dies later costs no finished case again
+                    i = futures.pop(future)
                     results[i] = _store(paths[i], future.result())
                     if bar:
                         bar.update(1)

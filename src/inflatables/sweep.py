@@ -12,7 +12,9 @@ package must be importable on its workers). Every design point ends in one outco
 - ``limit``: the particle balloons; its results up to the highest pressure it holds;
 - ``failed``: no result (a minimiser that did not converge, a mesh gmsh could not make),
   with the reason;
-- ``infeasible``: the ratios make no particle (the geometry's reason); not run.
+- ``infeasible``: the ratios make no particle (the geometry's reason); not run;
+- ``pending``: not computed yet (an atlas written from the cache alone while the sweep
+  is unfinished, ``cached_only``).
 
 :func:`atlas_rows` turns the results into the atlas's tidy table (one row per design and
 pressure); :func:`outcome_rows` keeps one row per design with its outcome, so nothing is
@@ -31,7 +33,7 @@ import numpy as np
 
 from .contracts import ParticleModel
 from .designspace import DesignPoint, DesignSpace
-from .study import Case, run_case, run_study
+from .study import Case, cached_results, run_case, run_study
 from .units import psi_to_kpa
 
 #: Default sweep pressures: 0 to 1 psi in 0.25 psi steps (the type I experiments' range,
@@ -111,15 +113,21 @@ def run_sweep(
     progress: bool = False,
     local: bool = False,
     task: Callable[[Case], dict] = run_single_threaded,
+    cached_only: bool = False,
 ) -> tuple[list[DesignPoint], list[dict | None]]:
     """The sweep's design points and their results (None for infeasible points), from
     ``cache`` where present, the rest computed on Dask (``local``: on a local process
-    pool instead, for comparisons; the results are the same)."""
+    pool instead, for comparisons; the results are the same; ``cached_only``: not
+    computed, but recorded as pending)."""
     points = sweep.points()
     cases = sweep.cases(points)
     feasible = [c for c in cases if c is not None]
     if not feasible:
         results: list[dict] = []
+    elif cached_only:
+        pending = {"pending": "not computed yet: not in the cache"}
+        results = [r if r is not None else dict(pending)
+                   for r in cached_results(feasible, cache)]  # fmt: skip
     elif local:
         from concurrent.futures import ProcessPoolExecutor
 
@@ -134,11 +142,13 @@ def run_sweep(
 
 
 def outcome(result: dict | None) -> str:
-    """``ok``, ``limit``, ``failed`` or ``infeasible`` (module doc)."""
+    """``ok``, ``limit``, ``failed``, ``infeasible`` or ``pending`` (module doc)."""
     if result is None:
         return "infeasible"
     if "failed" in result:
         return "failed"
+    if "pending" in result:
+        return "pending"
     return "limit" if result.get("limit") else "ok"
 
 
@@ -154,8 +164,8 @@ def outcome_rows(points: Sequence[DesignPoint], results: Sequence[dict | None]) 
         rows["t_mm"].append(p.thickness)
         kind = outcome(r)
         rows["outcome"].append(kind)
-        reason = p.infeasible if r is None else r.get("failed") or (r.get("limit") or {}).get(
-            "message", "")  # fmt: skip
+        reason = p.infeasible if r is None else r.get("failed") or r.get("pending") or (
+            r.get("limit") or {}).get("message", "")  # fmt: skip
         rows["reason"].append(" ".join(str(reason).split()))
         held = max(r["table"]["pressure_kPa"]) if r is not None and kind in ("ok", "limit") \
             else float("nan")

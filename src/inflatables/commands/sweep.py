@@ -61,6 +61,9 @@ def add_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--cache", default=None, help="cache folder (default: OUT.cache)")
     p.add_argument("--local", action="store_true",
                    help="run on a local process pool instead of Dask (same results)")
+    p.add_argument("--cached-only", action="store_true",
+                   help="compute nothing: write the atlas from the designs in the cache "
+                   "(the others recorded as pending), e.g. while the sweep runs")
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
 
@@ -96,7 +99,8 @@ def run(args: argparse.Namespace) -> int:
         cached = sum(in_cache([c for c in sweep.cases() if c is not None], cache))
         try:
             points, results = run_sweep(sweep, cache, args.scheduler, args.workers,
-                                        progress=not args.quiet, local=args.local)  # fmt: skip
+                                        progress=not args.quiet, local=args.local,
+                                        cached_only=args.cached_only)  # fmt: skip
         except OSError as exc:  # a scheduler that cannot be reached
             print(f"{prog}: error: --scheduler {args.scheduler}: {exc}", file=sys.stderr)
             return EXIT_FAILED
@@ -108,6 +112,7 @@ def run(args: argparse.Namespace) -> int:
         )  # fmt: skip
         wall = time.perf_counter() - start
         feasible = sum(1 for r in results if r is not None)
+        computed = 0 if args.cached_only else feasible - cached
         info = {
             "particle": args.particle,
             "bounds": sweep.space.bounds,
@@ -121,7 +126,7 @@ def run(args: argparse.Namespace) -> int:
             "executor": args.scheduler or ("local processes" if args.local else
                                            "dask LocalCluster"),  # fmt: skip
             "outcomes": dict(counts),
-            "computed": feasible - cached,
+            "computed": computed,
             "cached": cached,
             "failures_by_cause": dict(failures),
             "wall_time_s": wall,
@@ -154,8 +159,9 @@ def run(args: argparse.Namespace) -> int:
             print(f"{prog}: error: {exc}; the designs are cached in {cache}", file=sys.stderr)
             return EXIT_FAILED
     if not args.quiet:
-        text = ", ".join(f"{counts[k]} {k}" for k in ("ok", "limit", "failed", "infeasible"))
+        text = ", ".join(f"{counts[k]} {k}" for k in ("ok", "limit", "failed", "infeasible",
+                                                      "pending") if k != "pending" or counts[k])
         print(f"wrote {out}/atlas.csv: {len(points)} designs ({text}) in {wall:.1f} s "
-              f"({feasible - cached} computed, {cached} from the cache; "
-              f"{60 * (feasible - cached) / max(wall, 1e-9):.1f} designs/min)")
+              f"({computed} computed, {cached} from the cache; "
+              f"{60 * computed / max(wall, 1e-9):.1f} designs/min)")
     return EXIT_OK
