@@ -476,12 +476,13 @@ def _search(problem: Problem, n: int, seed: int, round_: int) -> list[Candidate]
             chosen.append(starts[i])
     step = 1e-6
 
-    def value_and_gradient(u):  # one batch per iteration: u and its d forward steps
-        shifted = np.minimum(u + step * np.eye(d), 1.0)
-        h = shifted - u
-        f = objective(np.vstack([u, np.where(h > 0, shifted, u - step * np.eye(d))]))
-        h = np.where(np.diag(h) > 0, np.diag(h), -step)
-        return float(f[0]), (f[1:] - f[0]) / h
+    def value_and_gradient(u):  # one batch per iteration: u and its d steps
+        ahead = np.minimum(u + step, 1.0)  # a forward step that stays in the box,
+        forward = ahead > u  # or at its upper bound a backward one
+        points = np.tile(u, (d, 1))
+        np.fill_diagonal(points, np.where(forward, ahead, u - step))
+        f = objective(np.vstack([u, points]))
+        return float(f[0]), (f[1:] - f[0]) / np.where(forward, ahead - u, -step)
 
     polished = []
     for u0 in chosen:
@@ -570,16 +571,24 @@ def verification_case(problem: Problem, candidate: Candidate):
                 protocol=scaled_protocol(t), label=f"candidate t = {t:.3g} mm")  # fmt: skip
 
 
+def _curve(result: dict):
+    """A full-model result's p (kPa), k (N/mm), R (mm) and its wall t (mm), or None where
+    it holds no result."""
+    table = result.get("table") if "failed" not in result else None
+    if not table:
+        return None
+    p, k, radius = (np.asarray(table[c], dtype=float)
+                    for c in ("pressure_kPa", "k_N_per_mm", "radius_mm"))  # fmt: skip
+    return p, k, radius, float(result["inputs"]["particle"]["thickness_mm"])
+
+
 def verified_values(problem: Problem, result: dict) -> dict[str, float]:
     """Each target's quantity from a full-model result (NaN where it holds no result)."""
     out = {t.key: math.nan for t in problem.targets}
-    table = result.get("table") if "failed" not in result else None
-    if not table:
+    curve = _curve(result)
+    if curve is None:
         return out
-    p = np.asarray(table["pressure_kPa"], dtype=float)
-    k = np.asarray(table["k_N_per_mm"], dtype=float)
-    radius = np.asarray(table["radius_mm"], dtype=float)
-    t = float(result["inputs"]["particle"]["thickness_mm"])
+    p, k, radius, t = curve
     for target in problem.targets:
         q, at = target.quantity, target.pressure_kpa
         if at is None:
@@ -597,13 +606,10 @@ def verified_values(problem: Problem, result: dict) -> dict[str, float]:
 def with_design(surrogate: Surrogate, ratios: dict[str, float], result: dict) -> Surrogate:
     """The surrogate with one more training design (a verification's full-model result),
     refitted with its hyperparameters kept."""
-    table = result.get("table") if "failed" not in result else None
-    if not table:
+    curve = _curve(result)
+    if curve is None:
         return surrogate
-    p = np.asarray(table["pressure_kPa"], dtype=float)
-    k = np.asarray(table["k_N_per_mm"], dtype=float)
-    radius = np.asarray(table["radius_mm"], dtype=float)
-    t = float(result["inputs"]["particle"]["thickness_mm"])
+    p, k, radius, t = curve
     row = {q: math.nan for q in surrogate.quantities}
     row["k0_over_t"] = float(k[0] / t)
     row["p_max"] = float(p.max())
