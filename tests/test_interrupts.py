@@ -51,15 +51,34 @@ def test_as_completed_yields_every_future():
         assert sorted(f.result() for f in interrupts.as_completed(futures)) == [1, 2, 4, 8, 16]
 
 
-def test_a_study_pool_is_stopped_without_waiting_for_its_cases():
-    from concurrent.futures import ProcessPoolExecutor
+_POOL = """
+import json, time
+from concurrent.futures import ProcessPoolExecutor
+from inflatables import interrupts
+pool = ProcessPoolExecutor(2, initializer=interrupts.worker_init)
+futures = [pool.submit(time.sleep, 30.0) for _ in range(3)]
+time.sleep(0.5)
+processes = list(pool._processes.values())
+start = time.perf_counter()
+interrupts.stop_workers(pool)
+print(json.dumps({"elapsed": time.perf_counter() - start,
+                  "alive": [p.is_alive() for p in processes],
+                  "third": futures[2].cancelled() or futures[2].done()}))
+"""
 
-    pool = ProcessPoolExecutor(2, initializer=interrupts.worker_init)
-    futures = [pool.submit(time.sleep, 30.0) for _ in range(3)]
-    time.sleep(0.5)
-    processes = list(pool._processes.values())
-    start = time.perf_counter()
-    interrupts.stop_workers(pool)
-    assert time.perf_counter() - start < 10.0
-    assert all(not p.is_alive() for p in processes)
-    assert futures[2].cancelled() or futures[2].done()
+
+def test_a_study_pool_is_stopped_without_waiting_for_its_cases():
+    """In a process of its own: in one full run the pytest-xdist worker that forked this
+    pool went down during this test (cause not found; three runs of the file alone
+    passed), so the pool is made outside the test runner's worker."""
+    import json
+    import subprocess
+    import sys
+
+    run = subprocess.run([sys.executable, "-c", _POOL], capture_output=True, text=True,
+                         timeout=60)  # fmt: skip
+    assert run.returncode == 0, run.stderr[-2000:]
+    found = json.loads(run.stdout.strip().splitlines()[-1])
+    assert found["elapsed"] < 10.0
+    assert not any(found["alive"])
+    assert found["third"]
