@@ -33,6 +33,11 @@ RECORDED = {
         "springs": [0.21423847331500168, 0.18712610391751983],
         "continuum": [0.07322157314332825, 0.07848208845903092],
     },
+    5: {  # friction's slip limit follows the Newton iterate (one run per closure step, the
+        # consistent tangent): the lag settled exactly, not to 1e-4 (continuum -3.5e-8)
+        "springs": [0.21423847331500168, 0.18712610391751983],
+        "continuum": [0.07322157055704191, 0.07848208557528467],
+    },
 }
 REFERENCE_CASES = {
     "springs": Case(TypeI.from_ratios(r_over_t=0.0), SpringModel(a=0.0), (0.0, 2.0),

@@ -47,6 +47,7 @@ from .solvers import (
     SolverOptions,
     dof_permutation,
 )
+from .solvers.lagging import FollowingLag
 from .solvers.linear import fill_reducing_ordering
 from .solvers.policies import Equilibrium, SolverStats, Staggering, cut_increments
 from .terms.pressure import CavityVolume, PressureLoad, QuadraticCavityVolume, cavity_volume
@@ -454,7 +455,17 @@ def compress(exp: Experiment, pressure: float, x_inflated: np.ndarray) -> Sweep:
                 stats.add(res)
                 return res
 
-            res, plates = exp.staggering.solve(solve, plates, start, step > 0, what)
+            def follow(term: ContactTerm, x: np.ndarray, reuse: bool) -> MinimizeResult:
+                origin = state.x if predicted and x is start else None
+                lagging = FollowingLag((exp.built.elastic, load), term)
+                res = exp.solve(lagging.at(x), x, what, linear=linear, reuse_base=reuse,
+                                predicted_from=origin, lagging=lagging)  # fmt: skip
+                stats.add(res)
+                return res
+
+            coupled = exp.solve.method == "newton" and hasattr(plates, "lag_coupling")
+            res, plates = exp.staggering.solve(solve, plates, start, step > 0, what,
+                                               follow if coupled else None)  # fmt: skip
             state.x, state.contact = res.x, plates.committed(res.x)
             state.history.append((target, res.x))
             iterations.append(stats.iterations - before)
@@ -561,6 +572,32 @@ def record(exp: Experiment, inflated: Inflated, sweep: Sweep) -> PressureRecord:
     )
 
 
+def experiment(
+    spec: ParticleSpec,
+    model: ParticleModel,
+    mesh: Mesh,
+    protocol: Protocol,
+    solver: SolverOptions | None = None,
+    built: BuiltModel | None = None,
+) -> Experiment:
+    """What the sweeps of one curve share: the model built on ``mesh`` (unless ``built``),
+    the equilibrium policy from ``solver`` and the model's defaults, the closures."""
+    built = built if built is not None else model.build(mesh, spec)
+    protocol.fit_window(spec.radius)  # the closure against the particle's size
+    if protocol.moving == "one" and built.contact.touching(mesh.nodes)[0] is None:
+        raise ValueError(ONE_PLATE_MIRRORED)
+    solver = (solver or SolverOptions()).resolved(model.default_solver, model.default_force_tol)
+    assert solver.method is not None and solver.force_tol is not None
+    solve = Equilibrium(
+        solver.method, solver.force_tol * built.force_scale, max_time=solver.max_time,
+        max_iterations=solver.max_iterations, max_step=solver.max_step * mesh.mean_edge_length(),
+        fixed=built.fixed, dilatation=built.dilatation,
+    )  # fmt: skip
+    return Experiment(spec, mesh, built, protocol, cavity_volume(mesh), solve,
+                      protocol.closures(spec.radius),
+                      fill_reducing_ordering(mesh.nodes, mesh.coupled_pairs))  # fmt: skip
+
+
 def run_curve(
     spec: ParticleSpec,
     model: ParticleModel,
@@ -583,20 +620,8 @@ def run_curve(
         jobs = min(os.cpu_count() or 1, 4)
     if not (isinstance(jobs, int) and jobs >= 1):
         raise ValueError(f"jobs = {jobs!r}: must be an integer >= 1")
-    built = built if built is not None else model.build(mesh, spec)
-    protocol.fit_window(spec.radius)  # the closure against the particle's size
-    if protocol.moving == "one" and built.contact.touching(mesh.nodes)[0] is None:
-        raise ValueError(ONE_PLATE_MIRRORED)
-    solver = (solver or SolverOptions()).resolved(model.default_solver, model.default_force_tol)
-    assert solver.method is not None and solver.force_tol is not None
-    solve = Equilibrium(
-        solver.method, solver.force_tol * built.force_scale, max_time=solver.max_time,
-        max_iterations=solver.max_iterations, max_step=solver.max_step * mesh.mean_edge_length(),
-        fixed=built.fixed, dilatation=built.dilatation,
-    )  # fmt: skip
-    exp = Experiment(spec, mesh, built, protocol, cavity_volume(mesh), solve,
-                     protocol.closures(spec.radius),
-                     fill_reducing_ordering(mesh.nodes, mesh.coupled_pairs))  # fmt: skip
+    exp = experiment(spec, model, mesh, protocol, solver, built)
+    built, solve = exp.built, exp.solve
     linear = exp.factoriser()
     stats = SolverStats()
 
@@ -619,7 +644,7 @@ def run_curve(
         solver_stats={
             **stats.as_dict(),
             "force_tol_N": solve.force_tol,
-            "method": solver.method,
+            "method": solve.method,
             "jobs": jobs,
         },  # fmt: skip
     )

@@ -40,7 +40,7 @@ from .solvers import SolverOptions
 #: The version of the results. Bump it with every change that can move a number a user
 #: sees (a default, a tolerance, a protocol detail, a solver change that lands elsewhere),
 #: and say so in CHANGELOG.md: cached cases are keyed by it, so the bump recomputes them.
-RESULTS_SCHEMA = 4
+RESULTS_SCHEMA = 5
 
 
 @dataclass(frozen=True)

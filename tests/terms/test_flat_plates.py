@@ -48,3 +48,44 @@ def test_coulomb_friction_sticks_then_slips_with_history(p2_block):
     # after the step the slipping points dragged their anchors: going back releases force
     back = slid.value_and_gradient(x0 + [0.0, 1e-2 - 1e-4, 0.0])[1][:, 1].sum()
     assert 0 < back < forces[-1]
+
+
+def test_the_lag_coupling_completes_the_tangent_of_the_following_friction(p2_block, rng):
+    """With the slip limit taken at x itself (relagged(x)), the gradient's derivative is
+    the lagged Hessian plus lag_coupling: checked against central differences of
+    x -> gradient of the plates relagged at x, in contact with many points slipping."""
+    plates = flat_plates(p2_block, normal_stiffness=5.0, mu=0.3)
+    x = p2_block.nodes + 0.01 * rng.standard_normal(p2_block.nodes.shape)
+    plates = plates.moved(-0.05, 1.9).with_anchors(x)
+    x = x + np.array([0.0, 0.03, -0.02]) + 0.01 * rng.standard_normal(x.shape)
+    at = plates.relagged(x)
+    coupling = at.lag_coupling(x)
+    assert coupling is not None and coupling.nnz > 0
+    tangent = (at.hessian(x).tocsr() + coupling).toarray()
+    assert np.abs(tangent - tangent.T).max() > 1e-3 * np.abs(tangent).max()  # unsymmetric
+    near = np.flatnonzero((x[:, 0] > 1.6).repeat(3))
+    h = 1e-7
+    worst = 0.0
+    for dof in rng.choice(near, 30, replace=False):
+        step = np.zeros(x.size)
+        step[dof] = h
+        step = step.reshape(x.shape)
+        g_plus = plates.relagged(x + step).value_and_gradient(x + step)[1].ravel()
+        g_minus = plates.relagged(x - step).value_and_gradient(x - step)[1].ravel()
+        column = (g_plus - g_minus) / (2 * h)
+        worst = max(worst, np.abs(column - tangent[:, dof]).max())
+    assert worst < 1e-5 * np.abs(tangent).max()
+    # without the coupling the lagged Hessian alone misses the normal-tangential terms
+    lagged_only = at.hessian(x).tocsr().toarray()
+    assert np.abs(lagged_only - tangent).max() > 1e-2 * np.abs(tangent).max()
+
+
+def test_no_coupling_without_slip_or_friction(p2_block):
+    x = p2_block.nodes.copy()
+    for mu in (0.0, np.inf):
+        plates = flat_plates(p2_block, normal_stiffness=5.0, mu=mu).moved(-10.0, 1.99)
+        plates = plates.with_anchors(x).relagged(x)
+        assert plates.lag_coupling(x) is None  # frictionless, or sticking everywhere
+    plates = flat_plates(p2_block, normal_stiffness=5.0, mu=0.3).moved(-10.0, 1.99)
+    plates = plates.with_anchors(x).relagged(x)
+    assert plates.lag_coupling(x) is None  # pressed, not dragged: every point sticks

@@ -35,6 +35,7 @@ import numpy as np
 
 from ..contracts import EnergyTerm, MeanDilatation
 from ..energy import BlockHessian
+from .lagging import Lagging, coupled_step
 from .linear import Cholesky, NotPositiveDefinite
 from .linesearch import backtrack, backtrack_merit, step_cap
 from .mixed import CondensedDilatation
@@ -61,6 +62,7 @@ def newton_minimize(
     dilatation: MeanDilatation | None = None,
     reuse_factor: bool = False,
     carried: np.ndarray | None = None,
+    lagging: Lagging | None = None,
 ) -> MinimizeResult:
     """Minimise ``energy`` from ``x0`` (N, 3) until max node force < ``force_tol`` (N).
 
@@ -73,10 +75,16 @@ def newton_minimize(
     reuse_factor : try ``linear``'s current factorisation for the first step.
     carried : the dilatations (M,) to start from (None: those of ``x0``; a predictor
         passes :func:`~inflatables.solvers.mixed.linearised_dilatation`).
+    lagging : an energy whose lagged state follows the iterate (:mod:`.lagging`): each
+        iteration takes the lag at its iterate and steps with the consistent tangent,
+        so the run converges to the state where the lag equals what x implies
+        (``energy`` is then ignored: ``lagging.at(x0)`` is used).
     """
     start = time.perf_counter()
     linear = linear or Cholesky()
     x = np.array(x0, dtype=float)
+    if lagging is not None:
+        energy = lagging.at(x)
     flat_fixed = None if fixed is None else np.asarray(fixed, dtype=bool).ravel()
     e, g = energy.value_and_gradient(x)
     if fixed is not None:
@@ -89,6 +97,17 @@ def newton_minimize(
     it, message = 0, "converged"
     best, since_best = fmax, 0
     reuse = reuse_factor and linear.has_factor
+
+    def direction(rhs: np.ndarray) -> np.ndarray:
+        """The Newton step for ``rhs`` with the factorisation in hand (and the lag's
+        coupling, when the lag follows the iterate)."""
+        step = linear.solve(rhs)
+        if lagging is not None:
+            coupling = lagging.coupling(x)
+            if coupling is not None:
+                step = coupled_step(linear.solve, coupling, rhs, step, flat_fixed)
+                stats["coupled"] = stats.get("coupled", 0) + 1
+        return step
 
     def search(step: np.ndarray, alpha: float):
         """A line search along ``step``: the merit (condensed) or the energy."""
@@ -116,7 +135,7 @@ def newton_minimize(
         found = None
         if reuse:  # a back-solve with the factorisation in hand, kept only if it works
             t0 = time.perf_counter()
-            step = linear.solve(rhs)
+            step = direction(rhs)
             stats["t_solve"] += time.perf_counter() - t0
             d = step.reshape(x.shape)
             if step_cap(d, max_step) == 1.0:
@@ -153,7 +172,7 @@ def newton_minimize(
                     continue
                 if _attempt > 0:
                     linear.shift_hint = mu_rel
-                step = linear.solve(rhs)
+                step = direction(rhs)
                 stats["t_solve"] += time.perf_counter() - t0
                 found = search(step, step_cap(step.reshape(x.shape), max_step))
                 if found is not None:
@@ -167,6 +186,11 @@ def newton_minimize(
         x_new, e_new, g_new, f_new = found[:4]
         if cond is not None:
             cond.theta, cond.rates, cond.carried = found[5:8]
+        if lagging is not None:  # the lag follows the new iterate
+            energy, e_new, g_new = lagging.follow(x_new, energy, e_new, g_new)
+            if fixed is not None:
+                g_new = np.where(fixed, 0.0, g_new)
+            f_new = max_node_force(g_new)
         reuse = f_new <= (CHORD if not fresh else QUADRATIC) * fmax
         x, e, g, fmax = x_new, e_new, g_new, f_new
         if fmax < 0.5 * best:

@@ -24,6 +24,7 @@ from typing import Protocol, Self, TypeVar
 import numpy as np
 
 from ..contracts import EnergyTerm, MeanDilatation
+from .lagging import Lagging
 from .linear import Cholesky
 from .methods import minimize
 from .mixed import linearised_dilatation
@@ -69,6 +70,7 @@ class Equilibrium:
         self, energy: EnergyTerm, x0: np.ndarray, tol: float | None = None,
         linear: Cholesky | None = None, secants: SecantMemory | None = None,
         reuse_base: bool = False, predicted_from: np.ndarray | None = None,
+        lagging: Lagging | None = None,
     ) -> MinimizeResult:  # fmt: skip
         """The minimiser's result, converged or not (the FIRE fallback applied).
 
@@ -82,7 +84,7 @@ class Equilibrium:
             energy, x0, self.method, tol, max_time=self.max_time, linear=linear,
             max_iterations=self.max_iterations, max_step=self.max_step, secants=secants,
             reuse_base=reuse_base, fixed=self.fixed, dilatation=self.dilatation,
-            carried=carried,
+            carried=carried, lagging=lagging,
         )  # fmt: skip
         if (
             self.fallback
@@ -167,6 +169,9 @@ class Staggering:
     plain, relaxation : after ``plain`` passes, a change that stops halving switches
         to under-relaxed updates with this weight (ending two-cycles of points on the
         edge of a contact).
+    coupled : where the caller can (``follow``), first solve with the lagged state
+        following the iterate (:mod:`inflatables.solvers.lagging`: one Newton run with
+        the consistent tangent instead of passes); the passes remain the fallback.
     """
 
     passes: int = 30
@@ -174,6 +179,7 @@ class Staggering:
     loose: float = 1e4
     plain: int = 4
     relaxation: float = 0.5
+    coupled: bool = True
 
     def solve(
         self,
@@ -182,15 +188,26 @@ class Staggering:
         x0: np.ndarray,
         reuse: bool,
         what: str,
+        follow: Callable[[L, np.ndarray, bool], MinimizeResult] | None = None,
     ) -> tuple[MinimizeResult, L]:
         """The settled equilibrium and the term lagged at it.
 
         ``solve(term, x, reuse, tol_factor)`` minimises with ``term`` from ``x`` to
         ``tol_factor`` x the force tolerance (``reuse``: the linear solver may keep its
-        factorisation); a term that is not ``lagged`` is solved once.
+        factorisation); a term that is not ``lagged`` is solved once. ``follow(term, x,
+        reuse)``: the same minimisation with the lagged state following the iterate.
         """
         if not term.lagged:
             return solve(term, x0, reuse, 1.0), term
+        if self.coupled and follow is not None:
+            try:
+                result = follow(term, x0, reuse)
+            except ConvergenceError:
+                pass  # the passes below, from the same start
+            else:
+                settled = term.relagged(result.x)
+                if settled.lag_change(result.x) <= self.tolerance:
+                    return result, settled
         x, previous, stalled = x0, np.inf, False
         change = np.inf
         factor = self.loose

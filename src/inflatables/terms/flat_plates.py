@@ -14,9 +14,11 @@ over the load steps, not a viscosity:
   psi(s) = k_t |s|^2 / 2 while k_t |s| <= tau_c, else tau_c |s| - tau_c^2 / (2 k_t), with
   s its tangential offset from the anchor and tau_c = mu p_n the slip limit from the
   lagged normal pressure p_n; psi is convex, so each step is still a minimisation;
-- :meth:`relagged` updates p_n and the active set from a solution (the protocol repeats
-  the step until they stop changing); :meth:`committed` ends the step: sticking points
-  keep their anchors, slipping ones drag them to the slip surface, free ones reset.
+- :meth:`relagged` takes p_n and the active set from a state: the Newton run of a step
+  takes them at each iterate, with :meth:`lag_coupling` the part of the tangent the
+  lagged energy leaves out (:mod:`inflatables.solvers.lagging`; fixed-point passes are
+  the fallback); :meth:`committed` ends the step: sticking points keep their anchors,
+  slipping ones drag them to the slip surface, free ones reset.
 
 ``mu = 0`` is frictionless and ``mu = inf`` sticks fully. Lengths mm, pressures MPa,
 energies N*mm, forces N.
@@ -133,6 +135,44 @@ class FlatPlates:
         free = d <= 0
         anchors[free] = t[free]
         return replace(self, anchors=anchors, lag_pressure=self.normal_stiffness * d)
+
+    def lag_coupling(self, x: np.ndarray):
+        """The friction forces' dependence on the normal pressure, at the lag ``x`` implies.
+
+        With the slip limit tau_c = mu k_n d(x) taken at ``x`` itself (``relagged(x)``),
+        a slipping point's tangential force w tau_c s/|s| also varies with its
+        penetration d: d(force_t) / d(x_normal) = w mu k_n sign s/|s| (through the shape
+        functions). This is the part the lagged energy's Hessian leaves out, and it is
+        not symmetric (Coulomb friction has no potential). Returns a sparse (3N, 3N)
+        matrix, or None when no point slips. Call on plates relagged at ``x``.
+        """
+        import scipy.sparse as sp
+
+        if not (self.mu > 0) or np.isinf(self.mu) or self.anchors is None:
+            return None
+        p = self.points(x)
+        d, sign = self._penetration(p)
+        anchors, lag_pressure = self._history()
+        tau_c = self._slip_limit()
+        s = p[..., 1:] - anchors
+        norm = np.linalg.norm(s, axis=-1)
+        slip = (lag_pressure > 0) & (d > 0) & (self.tangential_stiffness * norm > tau_c)
+        if not slip.any():
+            return None
+        f, q = np.nonzero(slip)
+        # (points, 2): d(force_t at the point) / d(p_x at the point)
+        coef = (self.weights[f, q] * self.mu * self.normal_stiffness * sign[f, q])[:, None] * (
+            s[f, q] / norm[f, q][:, None]
+        )
+        shape = self.shape[q]  # (points, n)
+        nodes = self.faces[f]  # (points, n)
+        # rows: node a, component 1 or 2; cols: node b, component 0
+        vals = shape[:, :, None, None] * shape[:, None, None, :] * coef[:, None, :, None]
+        rows = np.broadcast_to((3 * nodes[:, :, None, None] + np.arange(1, 3)[None, None, :, None]),
+                               vals.shape)  # fmt: skip
+        cols = np.broadcast_to(3 * nodes[:, None, None, :], vals.shape)
+        size = 3 * self.n_nodes
+        return sp.csr_array((vals.ravel(), (rows.ravel(), cols.ravel())), shape=(size, size))
 
     def _slip_limit(self) -> np.ndarray:
         lag_pressure = self._history()[1]

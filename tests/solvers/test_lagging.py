@@ -1,0 +1,79 @@
+"""A lagged state that follows the iterate: the consistent step, and a frictional closure
+solved in one Newton run that lands where the fixed-point passes land."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+
+from inflatables.geometry import TypeI
+from inflatables.materials import PRESETS
+from inflatables.meshing import mesh_particle
+from inflatables.models.continuum import ContinuumModel
+from inflatables.protocol import Protocol, SolverStats, compress, experiment, inflate
+from inflatables.solvers.lagging import KRYLOV_TOL, coupled_step
+from inflatables.solvers.policies import Staggering
+from inflatables.units import kpa_to_mpa
+
+
+def test_the_coupled_step_solves_the_unsymmetric_system(rng):
+    """(H + C) d = rhs from H's solver alone: H SPD, C unsymmetric of low rank (as the
+    slipping points make it); held DOFs neither move nor pass the coupling on."""
+    n = 60
+    a = rng.standard_normal((n, n))
+    h = a @ a.T + n * np.eye(n)
+    u, v = rng.standard_normal((n, 4)), rng.standard_normal((n, 4))
+    c = 0.3 * u @ v.T
+    rhs = rng.standard_normal(n)
+    factor = sla.cho_factor(h)
+
+    def solve(b):
+        return sla.cho_solve(factor, b)
+
+    exact = np.linalg.solve(h + c, rhs)
+    d = coupled_step(solve, sp.csr_array(c), rhs, solve(rhs), rtol=1e-12)
+    assert np.allclose(d, exact, rtol=1e-8, atol=1e-12)
+    # the default, inexact step: within its tolerance of the preconditioned residual
+    d = coupled_step(solve, sp.csr_array(c), rhs, solve(rhs))
+    residual = np.linalg.norm(d + solve(c @ d) - solve(rhs)) / np.linalg.norm(solve(rhs))
+    assert residual <= KRYLOV_TOL
+    assert np.linalg.norm(d - exact) < 0.1 * np.linalg.norm(solve(rhs) - exact)
+
+    fixed = np.zeros(n, dtype=bool)
+    fixed[:5] = True
+    held = h.copy()
+    held[fixed, :] = 0.0
+    held[:, fixed] = 0.0
+    held[fixed, fixed] = 1.0
+    factor = sla.cho_factor(held)
+    rhs[fixed] = 0.0
+    d = coupled_step(solve, sp.csr_array(c), rhs, solve(rhs), fixed, rtol=1e-12)
+    keep = ~fixed
+    expected = np.linalg.solve((h + c)[np.ix_(keep, keep)], rhs[keep])
+    assert np.allclose(d[keep], expected, rtol=1e-8, atol=1e-12)
+    assert np.all(d[fixed] == 0.0)
+
+
+def test_a_frictional_closure_follows_its_lag_to_the_passes_answer():
+    """One pressure's compression sweep of a type I particle (paper neo-Hookean, 2 mm
+    mesh, mu = 0.15): with the slip limit following the iterate, every closure step is
+    one Newton run. Its plate forces are those of fixed-point passes settled to a lag
+    change of 1e-8 (to 1e-8; the default passes, settled to 1e-4, are 1.4e-6 off), with
+    half the factorisations of the default passes."""
+    spec = TypeI.from_ratios(r_over_t=0.0)
+    model = ContinuumModel(material=PRESETS["paper-neo-hookean"])
+    mesh = mesh_particle(spec, 2.0, 0, *model.mesh_options)
+    protocol = Protocol(pressures=(0.0, float(kpa_to_mpa(3.447))))
+    exp = experiment(spec, model, mesh, protocol)
+    x = inflate(exp, exp.factoriser(), SolverStats(), lambda n: None)[-1]
+    following = compress(exp, x.pressure, x.x)
+    passes = compress(replace(exp, staggering=Staggering(coupled=False)), x.pressure, x.x)
+    settled = Staggering(coupled=False, tolerance=1e-8, passes=60)
+    tight = compress(replace(exp, staggering=settled), x.pressure, x.x)
+    assert np.all(following.forces[1:] > 0)
+    assert np.allclose(following.forces, tight.forces, rtol=1e-8, atol=0)
+    assert np.allclose(passes.forces, tight.forces, rtol=1e-5, atol=0)
+    assert following.stats.factorizations < 0.7 * passes.stats.factorizations
