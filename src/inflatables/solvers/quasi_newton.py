@@ -27,6 +27,11 @@ from .linear import Cholesky, NotPositiveDefinite
 from .linesearch import backtrack, step_cap
 from .result import MinimizeResult, max_node_force, stop_reason
 
+#: Iterations without halving the largest force after which the run gives up (a pressure
+#: past a spring network's limit point: the network balloons, the energy falls without
+#: end and the run used to spend its whole max_iter = 5000 iterations, 15-20 s, on it).
+STALL = 1000
+
 
 @numba.njit(cache=True)
 def _first_loop(q, s_hist, y_hist, rho, order, alphas):
@@ -138,10 +143,15 @@ def quasi_newton_minimize(
             run.refresh(x, forget=secants is None)
         since_refresh, f_at_refresh = 0, fmax
         f_start, exact_tried = fmax, exact_after is None
+        best, since_best = fmax, 0
         while fmax >= force_tol:
             reason = stop_reason(fmax, it, max_iter, start, max_time, "max_iter")
             if reason:
                 message = reason
+                break
+            if since_best >= STALL:
+                message = (f"stagnated: the largest force has not halved in {STALL} "
+                           f"iterations (at {fmax:.3e} N: past a limit point?)")  # fmt: skip
                 break
             if since_refresh >= refresh_after and fmax > 1e-3 * f_at_refresh:
                 run.refresh(x)  # progress stalled: a fresh base at the current point
@@ -170,6 +180,10 @@ def quasi_newton_minimize(
             x_new, e_new, g_new, f_new = found
             run.memory.push((x_new - x).ravel(), (g_new - g).ravel())
             x, e, g, fmax = x_new, e_new, g_new, f_new
+            if fmax < 0.5 * best:
+                best, since_best = fmax, 0
+            else:
+                since_best += 1
     except _Indefinite:
         message = (
             "the Hessian is indefinite even with a shift of 1e3 times its diagonal: "
