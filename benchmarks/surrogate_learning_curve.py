@@ -7,6 +7,10 @@ for k/k0 and R/R0 at the sweep's pressures, and the fraction of held-out designs
 2 predicted standard deviations.
 
     .venv/bin/python benchmarks/surrogate_learning_curve.py [--particle I II] [--atlas DIR]
+        [--recipe 1 2]
+
+``--recipe``: the surrogate recipes to compare (:mod:`inflatables.surrogate`; default the
+current one).
 """
 
 from __future__ import annotations
@@ -17,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from inflatables.design import load_atlas
-from inflatables.surrogate import Surrogate
+from inflatables.surrogate import RECIPE, Surrogate
 
 
 def main() -> None:
@@ -25,19 +29,20 @@ def main() -> None:
     parser.add_argument("--particle", nargs="+", default=["I", "II"])
     parser.add_argument("--atlas", default=None, help="an atlas folder (one particle type)")
     parser.add_argument("--steps", type=int, default=5, help="numbers of designs tried")
+    parser.add_argument("--recipe", type=int, nargs="+", default=[RECIPE])
     args = parser.parse_args()
-    for kind in args.particle:
+    for kind, recipe in ((k, r) for k in args.particle for r in args.recipe):
         full = load_atlas(kind, None if args.atlas is None else Path(args.atlas))
         total = len(full.x)
         sizes = sorted({int(v) for v in np.linspace(16, total, args.steps)})
         quantities = [q for q in full.quantities if q != "p_max"]
-        print(f"type {kind} atlas: {total} designs with results; 5-fold CV, "
-              "RMS (k0/t relative) [fraction within 2 std]")
+        print(f"type {kind} atlas: {total} designs with results; surrogate recipe {recipe}; "
+              "5-fold CV, RMS (k0/t relative) [fraction within 2 std]")
         print(f"{'designs':>8s} " + " ".join(f"{q:>22s}" for q in quantities))
         # n: the held-out designs that hold the quantity's pressure
         for n in sizes:
             sub = Surrogate(full.bounds, full.x[:n], {q: v[:n] for q, v in full.values.items()},
-                            full.info).fit()  # fmt: skip
+                            full.info, recipe=recipe).fit()  # fmt: skip
             cv = sub.cross_validate()
             cells = []
             for q in quantities:

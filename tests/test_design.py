@@ -224,7 +224,7 @@ def test_a_surrogate_that_misses_is_corrected_in_a_second_round(tmp_path):
     round's search uses it."""
     s = load_atlas("I")
     lied = {q: v + 0.08 if q.startswith("k_over_k0") else v for q, v in s.values.items()}
-    wrong = Surrogate(s.bounds, s.x, lied, s.info, s.thetas)
+    wrong = Surrogate(s.bounds, s.x, lied, s.info, s.thetas, s.recipe)
     problem = Problem(wrong, "I", [parse_target("k_over_k0@1psi=1.1+-0.01")],
                       fixes={"t": 2.0, "H_over_t": 5.0})  # fmt: skip
     result = design(problem, verify=1, rounds=2, n=2, cache=tmp_path / "cache")

@@ -123,6 +123,42 @@ def test_the_surrogate_learns_a_smooth_function_and_says_how_well(tmp_path):
         Surrogate.load(tmp_path / "bad.json")
 
 
+def test_recipe_2_sees_the_pillar_as_a_fraction_of_its_room_and_k_ratios_in_logs(tmp_path):
+    """Type II inputs: Ra/t becomes (Ra/t) / (R/t - 1), in (0, 1); k/k0 is regressed on
+    its log (a positive mean, a std that scales with it). A format-1 file (recipe 1:
+    ratios as they are, k/k0 plain) loads as what it was fitted with."""
+    import json
+
+    from inflatables.surrogate import Surrogate
+
+    space = DesignSpace("II")
+    x = np.array([[1.0, 4.5, 10.0, 5.0], [0.5, 2.0, 6.0, 4.0], [2.0, 11.0, 20.0, 7.0]])
+    values = {"k_over_k0@3.4": np.array([1.1, 0.9, 1.3]), "k0_over_t": np.array([.05, .04, .06])}
+    s = Surrogate(space.bounds, x, values, {})
+    u = s.unit(x)
+    assert np.allclose(u[:, 1], x[:, 1] / (x[:, 2] - 1.0))
+    assert np.allclose(u[:, 2], (x[:, 2] - 6.0) / 14.0)
+    assert np.allclose(Surrogate(space.bounds, x, values, {}, recipe=1).unit(x)[:, 1],
+                       (x[:, 1] - 1.0) / 11.0)  # fmt: skip
+    s.fit()
+    mean, std = s.predict("k_over_k0@3.4", x)
+    assert np.allclose(mean, values["k_over_k0@3.4"], rtol=1e-3) and np.all(mean > 0)
+    # a format-1 file: recipe 1 on loading, the predictions of a recipe-1 fit
+    old = Surrogate(space.bounds, x, values, {}, recipe=1).fit()
+    old.save(tmp_path / "old.json")
+    data = json.loads((tmp_path / "old.json").read_text())
+    data["format"] = "inflatables-surrogate-1"
+    del data["recipe"]
+    (tmp_path / "old.json").write_text(json.dumps(data))
+    again = Surrogate.load(tmp_path / "old.json")
+    assert again.recipe == 1
+    probe = x + 0.1
+    assert np.array_equal(again.predict("k_over_k0@3.4", probe)[0],
+                          old.predict("k_over_k0@3.4", probe)[0])  # fmt: skip
+    with pytest.raises(ValueError, match="recipe 7"):
+        Surrogate(space.bounds, x, values, {}, recipe=7)
+
+
 def test_an_atlas_from_the_cache_alone_records_the_rest_as_pending(tmp_path):
     """--cached-only computes nothing: the designs not in the cache are pending, with the
     reason; a cached one is read back as it is."""

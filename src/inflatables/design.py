@@ -624,7 +624,7 @@ def with_design(surrogate: Surrogate, ratios: dict[str, float], result: dict) ->
     x = np.vstack([surrogate.x, [[ratios[n] for n in surrogate.names]]])
     values = {q: np.append(v, row[q]) for q, v in surrogate.values.items()}
     return Surrogate(dict(surrogate.bounds), x, values, dict(surrogate.info),
-                     dict(surrogate.thetas))  # fmt: skip
+                     dict(surrogate.thetas), surrogate.recipe)  # fmt: skip
 
 
 @dataclass

@@ -11,7 +11,13 @@ The quantities of each design (from :func:`~inflatables.sweep.atlas_rows` and
 
 Each is a scikit-learn ``GaussianProcessRegressor`` on the ratios scaled to the unit cube
 of the sweep's bounds, with a constant x anisotropic Matern (nu = 5/2) kernel plus white
-noise (the meshes' discretisation scatter), hyperparameters by maximum likelihood. Its
+noise (the meshes' discretisation scatter), hyperparameters by maximum likelihood.
+Recipe 2 (the default since the type II atlas's cross-validation, issue 14): a type II
+design's pillar enters as the fraction f = (Ra/t) / (R/t - 1) of the room it has (the
+feasible designs fill the unit square of (R/t, f), not a triangle of (R/t, Ra/t)), and
+k/k0 is regressed on its logarithm like k0/t (a relative error bar; 5-fold errors of the
+type II atlas fell 10-28% for k/k0, 29% for k0/t). Recipe 1 (ratios as they are, k/k0
+plain) is how files of format 1 were fitted, and loads as it was. Its
 predictive standard deviation is the surrogate's own error bar; :meth:`Surrogate.cross_
 validate` measures the real one (k-fold, per quantity). Saved as JSON with its training
 data, the fitted kernel's hyperparameters, the sweep's definition (material, protocol,
@@ -31,6 +37,11 @@ import numpy as np
 from sklearn.exceptions import ConvergenceWarning
 
 from . import __version__
+
+#: The surrogate recipe new fits use (module doc); format-1 files were fitted with 1.
+RECIPE = 2
+#: Quantities regressed on their logarithm, by recipe (mean: the median, std relative).
+LOG_TARGETS = {1: ("k0_over_t",), 2: ("k0_over_t", "k_over_k0")}
 
 
 def _kernel(dim: int):
@@ -85,7 +96,13 @@ class Surrogate:
     values: dict[str, np.ndarray]  # quantity -> (n,) (NaN: not held)
     info: dict = field(default_factory=dict)  # the sweep's definition, version, ...
     thetas: dict[str, list[float]] = field(default_factory=dict)
+    recipe: int = RECIPE
     _models: dict = field(default_factory=dict, repr=False)
+
+    def __post_init__(self) -> None:
+        if self.recipe not in LOG_TARGETS:
+            raise ValueError(f"surrogate recipe {self.recipe!r}: allowed "
+                             f"{', '.join(map(str, LOG_TARGETS))}")  # fmt: skip
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -96,13 +113,31 @@ class Surrogate:
         return tuple(self.values)
 
     def unit(self, x: np.ndarray) -> np.ndarray:
+        """The regression's inputs (m, d) of ratios ``x``: each ratio scaled to the unit
+        interval of its bounds; with recipe 2 a type II design's Ra/t replaced by the
+        fraction (Ra/t) / (R/t - 1) (its bounds 0 to 1)."""
         low = np.array([self.bounds[n][0] for n in self.names])
         span = np.array([self.bounds[n][1] - self.bounds[n][0] for n in self.names])
-        return (np.atleast_2d(x) - low) / np.where(span > 0, span, 1.0)
+        x = np.atleast_2d(np.asarray(x, dtype=float))
+        out = (x - low) / np.where(span > 0, span, 1.0)
+        if self.recipe >= 2 and {"Ra_over_t", "R_over_t"} <= set(self.names):
+            a, r = self.names.index("Ra_over_t"), self.names.index("R_over_t")
+            out[:, a] = x[:, a] / np.maximum(x[:, r] - 1.0, 1e-12)
+        return out
 
-    @staticmethod
-    def _target(quantity: str, y: np.ndarray) -> np.ndarray:
-        return np.log(y) if quantity == "k0_over_t" else y
+    def _logarithmic(self, quantity: str) -> bool:
+        return quantity.split("@")[0] in LOG_TARGETS[self.recipe]
+
+    def _target(self, quantity: str, y: np.ndarray) -> np.ndarray:
+        return np.log(y) if self._logarithmic(quantity) else y
+
+    def _back(self, quantity: str, mean: np.ndarray, std: np.ndarray):
+        """The regression's mean and std back in the quantity's units (a log-normal's
+        median, and the median times the log's std, to first order)."""
+        if self._logarithmic(quantity):
+            median = np.exp(mean)
+            return median, median * std
+        return mean, std
 
     def _train(self, quantity: str, rows: np.ndarray | None = None, theta=None):
         y = self.values[quantity]
@@ -126,6 +161,12 @@ class Surrogate:
                 self.thetas[q] = model.kernel_.theta.tolist()
         return self
 
+    def refitted(self, recipe: int = RECIPE) -> Surrogate:
+        """The same training data fitted afresh with ``recipe`` (maximum likelihood): an
+        atlas made under an older recipe brought up to date without simulating again."""
+        return Surrogate(dict(self.bounds), self.x.copy(), {q: v.copy() for q, v in
+                         self.values.items()}, dict(self.info), recipe=recipe).fit()  # fmt: skip
+
     def _model(self, quantity: str):
         if quantity not in self._models:
             if quantity not in self.values:
@@ -138,14 +179,11 @@ class Surrogate:
         return self._models[quantity]
 
     def predict(self, quantity: str, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Mean and standard deviation of ``quantity`` at ratios ``x`` (m, d). For
-        ``k0_over_t`` both in N/mm^2 (the mean of the log-normal's median, its std the
-        median times the log's std, to first order)."""
+        """Mean and standard deviation of ``quantity`` at ratios ``x`` (m, d), in its
+        units (k0_over_t N/mm^2). For a quantity regressed on its logarithm the mean is
+        the log-normal's median and the std the median times the log's std."""
         mean, std = self._model(quantity).predict(self.unit(x), return_std=True)
-        if quantity == "k0_over_t":
-            median = np.exp(mean)
-            return median, median * std
-        return mean, std
+        return self._back(quantity, mean, std)
 
     def cross_validate(self, folds: int = 5, seed: int = 0) -> dict[str, dict[str, float]]:
         """k-fold errors per quantity, with the hyperparameters refitted on each fold's
@@ -164,9 +202,13 @@ class Surrogate:
                 model = self._train(q, rows=~test)
                 if model is None or not test.any():
                     continue
-                mean, std = model.predict(self.unit(self.x[test]), return_std=True)
-                # k0/t: a relative error, against the log's std (relative, to first order)
-                err = np.exp(mean) / y[test] - 1.0 if q == "k0_over_t" else mean - y[test]
+                mean, std = self._back(q, *model.predict(self.unit(self.x[test]),
+                                                         return_std=True))  # fmt: skip
+                # k0/t: a relative error against a relative std; the others absolute
+                if q == "k0_over_t":
+                    err, std = mean / y[test] - 1.0, std / mean
+                else:
+                    err = mean - y[test]
                 errors.extend(err.tolist())
                 inside.extend((np.abs(err) <= 2 * np.maximum(std, 1e-300)).tolist())
             if errors:
@@ -179,7 +221,8 @@ class Surrogate:
     # -- files ----------------------------------------------------------------------------
     def save(self, path: Path) -> None:
         data = {
-            "format": "inflatables-surrogate-1",
+            "format": "inflatables-surrogate-2",
+            "recipe": self.recipe,
             "version": __version__,
             "bounds": self.bounds,
             "x": self.x.tolist(),
@@ -197,12 +240,14 @@ class Surrogate:
     def load(cls, path: Path) -> Surrogate:
         try:
             data = json.loads(Path(path).read_text())
-            if data.get("format") != "inflatables-surrogate-1":
+            form = data.get("format")
+            if form not in ("inflatables-surrogate-1", "inflatables-surrogate-2"):
                 raise ValueError("not an inflatables surrogate file")
+            recipe = 1 if form.endswith("-1") else int(data["recipe"])
             values = {q: np.array([np.nan if v is None else v for v in y], dtype=float)
                       for q, y in data["values"].items()}  # fmt: skip
             return cls({k: tuple(v) for k, v in data["bounds"].items()},
                        np.array(data["x"], dtype=float), values, data.get("info", {}),
-                       data.get("thetas", {}))  # fmt: skip
+                       data.get("thetas", {}), recipe)  # fmt: skip
         except (OSError, ValueError, KeyError, TypeError) as exc:
             raise ValueError(f"{path}: cannot read the surrogate ({exc})") from None
