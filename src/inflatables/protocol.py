@@ -445,23 +445,21 @@ def compress(exp: Experiment, pressure: float, x_inflated: np.ndarray) -> Sweep:
             before = stats.iterations
 
             def solve(
-                term: ContactTerm, x: np.ndarray, reuse: bool, tol_factor: float
-            ) -> MinimizeResult:
+                term: ContactTerm, x: np.ndarray, reuse: bool, tol_factor: float,
+                following: bool = False,
+            ) -> MinimizeResult:  # fmt: skip
+                """``following``: the lag of ``term`` follows the Newton iterate."""
                 origin = state.x if predicted and x is start else None
+                lagging = FollowingLag((exp.built.elastic, load), term) if following else None
                 res = exp.solve(Total((exp.built.elastic, load, term)), x, what,
                                 tol=exp.solve.force_tol * tol_factor, linear=linear,
                                 secants=secants, reuse_base=reuse,
-                                predicted_from=origin)  # fmt: skip
+                                predicted_from=origin, lagging=lagging)  # fmt: skip
                 stats.add(res)
                 return res
 
             def follow(term: ContactTerm, x: np.ndarray, reuse: bool) -> MinimizeResult:
-                origin = state.x if predicted and x is start else None
-                lagging = FollowingLag((exp.built.elastic, load), term)
-                res = exp.solve(lagging.at(x), x, what, linear=linear, reuse_base=reuse,
-                                predicted_from=origin, lagging=lagging)  # fmt: skip
-                stats.add(res)
-                return res
+                return solve(term, x, reuse, 1.0, following=True)
 
             coupled = exp.solve.method == "newton" and hasattr(plates, "lag_coupling")
             res, plates = exp.staggering.solve(solve, plates, start, step > 0, what,

@@ -27,8 +27,8 @@ import scipy.sparse.linalg as spla
 from ..contracts import EnergyTerm
 
 #: GMRES relative tolerance on the preconditioned system (an inexact Newton step: on a
-#: 1 mm closure sweep 1e-3 takes the iterations of 1e-10 with a third of the back-solves,
-#: 1e-2 and looser take more iterations), and its iteration cap.
+#: 1 mm closure sweep 1e-3 takes the 64 iterations of 1e-10 in 4.3 s instead of 6.3 s;
+#: 1e-2 takes 72, 0.3 takes 94), and its iteration cap.
 KRYLOV_TOL = 1e-3
 KRYLOV_MAXITER = 30
 
@@ -105,14 +105,11 @@ class FollowingLag:
 
     def follow(self, x, energy, e, g):
         """Only the lagged term changes: its old value and gradient at ``x`` are swapped
-        for the new ones (the other terms are not evaluated again)."""
+        for the new ones (the other terms are not evaluated again). ``energy`` is one
+        :meth:`at` or :meth:`follow` returned (its last term the lagged one)."""
         from ..energy import Total
 
-        old = energy.terms[-1] if isinstance(energy, Total) else None
-        if old is None or len(energy.terms) != len(self.terms) + 1:
-            new = self.at(x)
-            e_new, g_new = new.value_and_gradient(x)
-            return new, e_new, g_new
+        old = energy.terms[-1]
         term = self.settled(x)
         e_old, g_old = old.value_and_gradient(x)
         e_term, g_term = term.value_and_gradient(x)

@@ -98,15 +98,15 @@ def newton_minimize(
     best, since_best = fmax, 0
     reuse = reuse_factor and linear.has_factor
 
+    coupling = None  # the lag's coupling at the current iterate (set once per iteration)
+
     def direction(rhs: np.ndarray) -> np.ndarray:
         """The Newton step for ``rhs`` with the factorisation in hand (and the lag's
         coupling, when the lag follows the iterate)."""
         step = linear.solve(rhs)
-        if lagging is not None:
-            coupling = lagging.coupling(x)
-            if coupling is not None:
-                step = coupled_step(linear.solve, coupling, rhs, step, flat_fixed)
-                stats["coupled"] = stats.get("coupled", 0) + 1
+        if coupling is not None:
+            step = coupled_step(linear.solve, coupling, rhs, step, flat_fixed)
+            stats["coupled"] = stats.get("coupled", 0) + 1
         return step
 
     def search(step: np.ndarray, alpha: float):
@@ -132,6 +132,8 @@ def newton_minimize(
             break
         it += 1
         rhs = -g.ravel()
+        if lagging is not None:
+            coupling = lagging.coupling(x)
         found = None
         if reuse:  # a back-solve with the factorisation in hand, kept only if it works
             t0 = time.perf_counter()

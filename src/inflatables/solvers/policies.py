@@ -204,10 +204,8 @@ class Staggering:
                 result = follow(term, x0, reuse)
             except ConvergenceError:
                 pass  # the passes below, from the same start
-            else:
-                settled = term.relagged(result.x)
-                if settled.lag_change(result.x) <= self.tolerance:
-                    return result, settled
+            else:  # the lag is the one result.x implies: settled by construction
+                return result, term.relagged(result.x)
         x, previous, stalled = x0, np.inf, False
         change = np.inf
         factor = self.loose
