@@ -61,8 +61,19 @@ time.sleep(0.5)
 processes = list(pool._processes.values())
 start = time.perf_counter()
 interrupts.stop_workers(pool)
+
+def running(process):
+    # from the kernel: is_alive() can report a worker the pool's own thread reaped as alive
+    try:
+        with open(f"/proc/{process.pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] not in ("Z", "X")
+    except FileNotFoundError:
+        return False
+    except OSError:
+        return process.is_alive()
+
 print(json.dumps({"elapsed": time.perf_counter() - start,
-                  "alive": [p.is_alive() for p in processes],
+                  "alive": [running(p) for p in processes],
                   "third": futures[2].cancelled() or futures[2].done()}))
 """
 

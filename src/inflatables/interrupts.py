@@ -122,3 +122,8 @@ def stop_workers(executor: cf.ProcessPoolExecutor) -> None:
     for process in workers:
         with contextlib.suppress(Exception):
             process.join(10)
+    for process in workers:  # one that outlived SIGTERM (seen once in a loaded CI run)
+        with contextlib.suppress(Exception):
+            if process.is_alive():
+                process.kill()
+                process.join(10)
