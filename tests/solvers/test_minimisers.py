@@ -18,6 +18,7 @@ from inflatables.solvers import (
     quasi_newton_minimize,
 )
 from inflatables.solvers.linear import NotPositiveDefinite, fill_reducing_ordering
+from inflatables.solvers.result import max_node_force
 from inflatables.terms.pressure import PressureLoad, cavity_volume
 
 
@@ -93,6 +94,27 @@ def test_fire_stops_a_runaway_before_it_overflows():
     assert result.iterations < 100_000
     with pytest.raises(ConvergenceError):
         result.require()
+
+
+def test_quasi_newton_reports_a_network_past_its_limit_point_as_diverged(
+    paper_particle, coarse_mesh
+):
+    """Past its limit point a spring network balloons: the largest force grows without
+    end. The run says so within a few iterations instead of stalling for STALL of them;
+    below the limit the same network converges."""
+    from inflatables.solvers.quasi_newton import STALL
+
+    built = SpringModel(a=0.0, youngs_modulus=0.18).build(coarse_mesh, paper_particle)
+    volume = cavity_volume(coarse_mesh)
+    for pressure, holds in ((3.4e-3, True), (0.05, False)):  # MPa
+        energy = Total((built.elastic, PressureLoad(volume, pressure)))
+        result = quasi_newton_minimize(energy, coarse_mesh.nodes.copy(), 1e-10)
+        assert result.converged is holds
+        if not holds:
+            assert result.message.startswith("diverged") and result.iterations < STALL / 10
+            assert result.max_force > 1e4 * max_node_force(
+                energy.value_and_gradient(coarse_mesh.nodes)[1]
+            )
 
 
 def test_cholesky_reports_indefinite_matrices():

@@ -31,6 +31,13 @@ from .result import MinimizeResult, max_node_force, stop_reason
 #: past a spring network's limit point: the network balloons, the energy falls without
 #: end and the run used to spend its whole max_iter = 5000 iterations, 15-20 s, on it).
 STALL = 1000
+#: A run whose largest force grows past this multiple of its starting value has diverged.
+#: Past its limit point a spring network balloons and its force grows without end: in
+#: the type II study the failing runs passed 1e4 times their start (median 126, at most 861
+#: iterations; the stall rule stopped them only after 960-1129), while the converging
+#: runs peaked at 317 times theirs. Which runs fail does not change (the study's results
+#: are identical); they fail sooner.
+DIVERGED = 1e4
 
 
 @numba.njit(cache=True)
@@ -152,6 +159,10 @@ def quasi_newton_minimize(
             if since_best >= STALL:
                 message = (f"stagnated: the largest force has not halved in {STALL} "
                            f"iterations (at {fmax:.3e} N: past a limit point?)")  # fmt: skip
+                break
+            if fmax > DIVERGED * f_start:
+                message = (f"diverged: the largest force grew from {f_start:.3e} to "
+                           f"{fmax:.3e} N (past a limit point?)")  # fmt: skip
                 break
             if since_refresh >= refresh_after and fmax > 1e-3 * f_at_refresh:
                 run.refresh(x)  # progress stalled: a fresh base at the current point
