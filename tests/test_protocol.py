@@ -107,6 +107,28 @@ def test_pressure_beyond_the_limit_is_an_error(paper_particle, coarse_mesh):
         )
 
 
+def test_a_curve_up_to_the_limit_keeps_the_pressures_it_holds(paper_particle, coarse_mesh):
+    """With ``up_to_limit`` the curve ends at the highest pressure held, the limit recorded;
+    its sweeps (run in two processes while the inflation searched for the limit) are those
+    of a curve asked for the held pressures only, one process, to the last digit."""
+    model = SpringModel(a=0.0, u_l=0.018, construction="unique")  # cannot hold 1 psi
+    held = (0.0, 0.3e-3)  # MPa
+    solver = SolverOptions(max_time=20)
+    curve = run_curve(paper_particle, model, coarse_mesh, Protocol((*held, PSI_IN_KPA * 1e-3)),
+                      solver, jobs=2, up_to_limit=True)  # fmt: skip
+    assert curve.limit is not None and "cannot be held" in curve.limit["message"]
+    assert curve.limit["held_kPa"] == pytest.approx(0.3)
+    plain = run_curve(paper_particle, model, coarse_mesh, Protocol(held), solver, jobs=1)
+    assert plain.limit is None
+    assert np.array_equal(curve.pressures, plain.pressures)
+    assert np.array_equal(curve.stiffness, plain.stiffness)
+    for a, b in zip(curve.records, plain.records, strict=True):
+        assert np.array_equal(a.forces, b.forces) and np.array_equal(a.inflated, b.inflated)
+    with pytest.raises(PressureLimitError, match="cannot be held"):  # one pressure held
+        run_curve(paper_particle, model, coarse_mesh, Protocol((0.0, PSI_IN_KPA * 1e-3)),
+                  solver, jobs=2, up_to_limit=True)  # fmt: skip
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("r_over_t, sign", [(0.0, -1), (2.0, +1)])
 def test_paper_physics_sign_of_dk_dp_for_a0(r_over_t, sign):

@@ -6,7 +6,7 @@ crashes), inside multiprocessing's bookkeeping (where a pool left half-updated h
 ``terminate``), inside gmsh. So the command line's handler only records the request
 (:func:`handling_signals`), and the run raises :class:`Interrupted` where it is safe to stop:
 every iteration of a minimiser (:func:`check`, from ``solvers.result.stop_reason``), every
-wait on worker processes (:func:`as_completed`, :func:`next_result`), and before an output
+wait on worker processes (:func:`as_completed`, :func:`wait`), and before an output
 folder is published (``output_folder.Reservation.publish``). A second Ctrl-C or SIGTERM
 raises at once, for a run stuck where no safe point comes.
 
@@ -22,7 +22,7 @@ import signal
 import threading
 from collections.abc import Iterable, Iterator
 
-__all__ = ["Interrupted", "as_completed", "check", "handling_signals", "next_result",
+__all__ = ["Interrupted", "as_completed", "check", "handling_signals", "wait",
            "requested", "stop_workers", "worker_init"]  # fmt: skip
 
 POLL = 0.2  # s: how often a wait on workers looks at the request
@@ -81,15 +81,15 @@ def as_completed(futures: Iterable[cf.Future]) -> Iterator[cf.Future]:
         yield from done
 
 
-def next_result(iterator):
-    """The next result of a ``multiprocessing`` ``imap`` iterator, looking at the request
-    every :data:`POLL` s; raises StopIteration at its end."""
+def wait(pending):
+    """The value of a ``multiprocessing`` ``AsyncResult``, looking at the request every
+    :data:`POLL` s (the worker's exception is raised here)."""
     import multiprocessing
 
     while True:
         check()
         try:
-            return iterator.next(timeout=POLL)
+            return pending.get(timeout=POLL)
         except multiprocessing.TimeoutError:
             continue
 

@@ -25,11 +25,11 @@ from __future__ import annotations
 
 import math
 import multiprocessing
+import multiprocessing.pool
 import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
-from functools import partial
 
 import numba
 import numpy as np
@@ -238,6 +238,9 @@ class Curve:
     records: tuple[PressureRecord, ...]
     wall_time: float
     solver_stats: dict
+    #: Why the curve ends before the requested pressures (``up_to_limit``):
+    #: ``{"message": ..., "held_kPa": ...}``, or None.
+    limit: dict | None = None
 
     @property
     def pressures(self) -> np.ndarray:
@@ -310,8 +313,12 @@ def _extrapolate(history: list[tuple[float, np.ndarray]], s: float) -> np.ndarra
 # -- 1. inflate ---------------------------------------------------------------------------
 
 
-def inflate(exp: Experiment, linear: Cholesky, stats: SolverStats, tick) -> list[Inflated]:
-    """The inflation sweep: equilibrium at each pressure, from the previous one.
+def inflate(
+    exp: Experiment, linear: Cholesky, stats: SolverStats, tick,
+    reached: Callable[[Inflated], None] | None = None,
+) -> list[Inflated]:  # fmt: skip
+    """The inflation sweep: equilibrium at each pressure, from the previous one
+    (``reached(state)`` is called with each as soon as it is found).
 
     A pressure is first applied in one increment (from a linear predictor where the
     equilibrium policy wants one, :attr:`Equilibrium.extrapolates`); if that does not
@@ -355,6 +362,8 @@ def inflate(exp: Experiment, linear: Cholesky, stats: SolverStats, tick) -> list
             history.append((p, x))
         inflated.append(Inflated(p, x, res.iterations))
         tick(1)
+        if reached is not None:
+            reached(inflated[-1])
     return inflated
 
 
@@ -509,31 +518,70 @@ def _compress_task(exp: Experiment, task: tuple[int, float, np.ndarray]) -> tupl
     return i, compress(exp, pressure, x_inflated)
 
 
-def compress_all(exp: Experiment, inflated: list[Inflated], jobs: int, tick) -> list[Sweep]:
-    """One compression sweep per inflated state, in ``jobs`` processes when ``jobs > 1``
-    (forked where the platform allows; each receives the experiment whole)."""
-    tasks = [(i, s.pressure, s.x) for i, s in enumerate(inflated)]
-    sweeps: dict[int, Sweep] = {}
-    if jobs > 1 and len(tasks) > 1 and "fork" in multiprocessing.get_all_start_methods():
-        ctx = multiprocessing.get_context("fork")
-        pool = ctx.Pool(min(jobs, len(tasks)), initializer=_worker_init)
-        try:
-            results = pool.imap_unordered(partial(_compress_task, exp), tasks)
-            for _ in tasks:  # waits that see Ctrl-C and SIGTERM (interrupts module)
-                i, sweep = interrupts.next_result(results)
+class Compressions:
+    """The compression sweeps of a curve, one per inflated state, started as the inflation
+    reaches each: with ``jobs > 1`` in that many forked processes (where the platform
+    allows), so the sweeps of the pressures already held run while the inflation goes on
+    (and while it searches for a limit point); with ``jobs = 1`` one after the other once
+    the inflation is done. A sweep depends on its own pressure and state only, so the
+    results do not depend on the schedule. Use as a context manager: leaving it on an
+    error, Ctrl-C or SIGTERM stops the workers at once.
+    """
+
+    def __init__(self, exp: Experiment, jobs: int, tick):
+        self.exp, self.tick = exp, tick
+        self.parallel = (
+            jobs > 1 and len(exp.protocol.pressures) > 1
+            and "fork" in multiprocessing.get_all_start_methods()
+        )  # fmt: skip
+        self.workers = min(jobs, len(exp.protocol.pressures))
+        self.pool: multiprocessing.pool.Pool | None = None
+        self.tasks: list[tuple[int, float, np.ndarray]] = []
+        self.pending: list = []
+
+    def __enter__(self) -> Compressions:
+        return self
+
+    def __exit__(self, kind, value, traceback) -> None:
+        if self.pool is not None:
+            if kind is None:
+                self.pool.close()
+            else:  # an error, Ctrl-C or SIGTERM: stop the workers now
+                self.pool.terminate()
+            self.pool.join()
+
+    def submit(self, state: Inflated) -> None:
+        """Start (or queue) the sweep of the next inflated state."""
+        task = (len(self.tasks), state.pressure, state.x)
+        self.tasks.append(task)
+        if self.parallel:
+            if self.pool is None:
+                ctx = multiprocessing.get_context("fork")
+                self.pool = ctx.Pool(self.workers, initializer=_worker_init)
+            self.pending.append(self.pool.apply_async(_compress_task, (self.exp, task)))
+
+    def results(self) -> list[Sweep]:
+        """The sweeps of every submitted state, in order (waits that see Ctrl-C and
+        SIGTERM, :mod:`inflatables.interrupts`)."""
+        sweeps: dict[int, Sweep] = {}
+        if self.pool is None:
+            for i, p, x in self.tasks:
+                sweeps[i] = compress(self.exp, p, x)
+                self.tick(len(self.exp.closures))
+        else:
+            for pending in self.pending:
+                i, sweep = interrupts.wait(pending)
                 sweeps[i] = sweep
-                tick(len(exp.closures))
-            pool.close()
-        except BaseException:  # an error, Ctrl-C or SIGTERM: stop the workers now
-            pool.terminate()
-            raise
-        finally:
-            pool.join()
-    else:
-        for i, p, x in tasks:
-            sweeps[i] = compress(exp, p, x)
-            tick(len(exp.closures))
-    return [sweeps[i] for i in range(len(tasks))]
+                self.tick(len(self.exp.closures))
+        return [sweeps[i] for i in range(len(self.tasks))]
+
+
+def compress_all(exp: Experiment, inflated: list[Inflated], jobs: int, tick) -> list[Sweep]:
+    """One compression sweep per inflated state (:class:`Compressions`)."""
+    with Compressions(exp, jobs, tick) as sweeps:
+        for state in inflated:
+            sweeps.submit(state)
+        return sweeps.results()
 
 
 # -- 4. fit and record ------------------------------------------------------------------------
@@ -605,13 +653,19 @@ def run_curve(
     progress: Callable[[int], None] | None = None,
     jobs: int | None = None,
     built: BuiltModel | None = None,
+    up_to_limit: bool = False,
 ) -> Curve:
     """Run the protocol on one mesh (``built``: the model already built on it).
 
     The inflation sweep is sequential (each pressure starts from the previous inflated
     state); the compression sweeps at different pressures are independent and run in
-    ``jobs`` processes when ``jobs > 1`` (None: min(cores, 4)). ``progress(n)`` is called
-    with the number of equilibria just finished.
+    ``jobs`` processes when ``jobs > 1`` (None: min(cores, 4)), each started as soon as
+    its inflated state is reached (:class:`Compressions`). ``progress(n)`` is called with
+    the number of equilibria just finished.
+
+    A pressure the particle cannot hold raises :class:`PressureLimitError`; with
+    ``up_to_limit`` the curve instead ends at the highest pressure held (if at least two
+    are), the limit recorded in :attr:`Curve.limit`.
     """
     start = time.perf_counter()
     if jobs is None:
@@ -627,8 +681,21 @@ def run_curve(
         if progress is not None:
             progress(n)
 
-    inflated = inflate(exp, linear, stats, tick)
-    sweeps = compress_all(exp, inflated, jobs, tick)
+    inflated: list[Inflated] = []
+    limit = None
+    with Compressions(exp, jobs, tick) as compressions:
+
+        def reached(state: Inflated) -> None:
+            inflated.append(state)
+            compressions.submit(state)
+
+        try:
+            inflate(exp, linear, stats, tick, reached)
+        except PressureLimitError as exc:
+            if not (up_to_limit and len(inflated) >= 2):
+                raise
+            limit = {"message": str(exc), "held_kPa": exc.held_kpa}
+        sweeps = compressions.results()
     for sweep in sweeps:
         stats.merge(sweep.stats)
     summary = built.summary()
@@ -645,4 +712,5 @@ def run_curve(
             "method": solve.method,
             "jobs": jobs,
         },  # fmt: skip
+        limit=limit,
     )

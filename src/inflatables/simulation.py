@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -53,6 +53,9 @@ class SimulationResult:
     built: tuple[BuiltModel, ...] = field(repr=False)
     wall_time: float
     version: str = __version__
+    #: Why the curves end before the requested pressures (``up_to_limit``), or None:
+    #: ``{"message": ..., "held_kPa": ...}`` (``protocol.pressures`` are those held).
+    limit: dict | None = None
 
     @property
     def pressures_kpa(self) -> np.ndarray:
@@ -160,6 +163,7 @@ def simulate(
     progress: bool = False,
     jobs: int | None = None,
     write_vtu: bool = True,
+    up_to_limit: bool = False,
 ) -> SimulationResult:
     """Simulate k(p), R(p), H(p) and the strain statistics of a particle.
 
@@ -182,6 +186,10 @@ def simulate(
         nothing, a re-run replaces the previous run's files and keeps others.
     progress : show a progress bar on stderr.
     jobs : processes for the compression sweeps of one mesh (None: min(cores, 4)).
+    up_to_limit : a pressure the particle cannot hold ends the curves at the highest
+        pressure held (at least two: 0 and one more) instead of raising
+        :class:`~inflatables.protocol.PressureLimitError`; the result's ``limit`` says
+        why, and the later trials run to the pressures the first one held.
     """
     particle = particle or TypeI()
     model = model or SpringModel()
@@ -198,14 +206,18 @@ def simulate(
     start = time.perf_counter()
     bar = _progress_bar(progress, trials * len(p) * (1 + len(proto.closures(particle.radius))))
     curves, meshes, built = [], [], []
+    limit = None
     try:
         for trial in range(trials):
             mesh = mesh_particle(particle, mesh_size, seed + trial, *model.mesh_options)
             built.append(model.build(mesh, particle))
-            curves.append(
-                run_curve(particle, model, mesh, proto, solver,
-                          progress=bar.update if bar else None, jobs=jobs, built=built[-1])
-            )  # fmt: skip
+            curve = run_curve(particle, model, mesh, proto, solver,
+                              progress=bar.update if bar else None, jobs=jobs,
+                              built=built[-1], up_to_limit=up_to_limit and trial == 0)  # fmt: skip
+            if curve.limit is not None:
+                limit = curve.limit
+                proto = replace(proto, pressures=tuple(map(float, curve.pressures)))
+            curves.append(curve)
             meshes.append(mesh)
     except BaseException:
         if reservation is not None:
@@ -224,6 +236,7 @@ def simulate(
         meshes=tuple(meshes),
         built=tuple(built),
         wall_time=time.perf_counter() - start,
+        limit=limit,
     )
     if reservation is not None:
         from .io import write_result_files

@@ -111,22 +111,14 @@ def run_case(case: Case, jobs: int = 1) -> dict:
 def _run_case(case: Case, start: float, jobs: int) -> dict:
     from .simulation import simulate
 
-    pressures, limit = list(case.pressures_kpa), None
-    while True:
-        try:
-            result = simulate(
-                case.particle, case.model, pressures, trials=1, seed=case.seed,
-                mesh_size=case.mesh_size, solver=case.solver, protocol=dict(case.protocol),
-                jobs=jobs,
-            )  # fmt: skip
-            break
-        except PressureLimitError as exc:
-            # Up to the highest pressure the particle holds (the failure comes from the
-            # inflation sweep, before any compression, so the retry costs little).
-            held = [p for p in pressures if p <= exc.held_kpa * (1 + 1e-12)]
-            if len(held) < 2 or held == pressures:
-                raise
-            pressures, limit = held, {"message": str(exc), "held_kPa": exc.held_kpa}
+    # A particle that balloons keeps the pressures it holds (the curve ends there, its
+    # limit recorded; fewer than two held pressures is a failure).
+    result = simulate(
+        case.particle, case.model, list(case.pressures_kpa), trials=1, seed=case.seed,
+        mesh_size=case.mesh_size, solver=case.solver, protocol=dict(case.protocol), jobs=jobs,
+        up_to_limit=True,
+    )  # fmt: skip
+    limit = result.limit
     table = {k: np.asarray(v).tolist() for k, v in result.table().items()}
     curve = result.curves[0]
     return {
