@@ -576,14 +576,6 @@ class Compressions:
         return [sweeps[i] for i in range(len(self.tasks))]
 
 
-def compress_all(exp: Experiment, inflated: list[Inflated], jobs: int, tick) -> list[Sweep]:
-    """One compression sweep per inflated state (:class:`Compressions`)."""
-    with Compressions(exp, jobs, tick) as sweeps:
-        for state in inflated:
-            sweeps.submit(state)
-        return sweeps.results()
-
-
 # -- 4. fit and record ------------------------------------------------------------------------
 
 
