@@ -53,9 +53,13 @@ class SimulationResult:
     built: tuple[BuiltModel, ...] = field(repr=False)
     wall_time: float
     version: str = __version__
-    #: Why the curves end before the requested pressures (``up_to_limit``), or None:
-    #: ``{"message": ..., "held_kPa": ...}`` (``protocol.pressures`` are those held).
-    limit: dict | None = None
+
+    @property
+    def limit(self) -> dict | None:
+        """Why the curves end before the requested pressures (``up_to_limit``), or None:
+        ``{"message": ..., "held_kPa": ...}`` (``protocol.pressures`` are those held; only
+        the first trial can stop at a limit, the later ones run to its pressures)."""
+        return self.curves[0].limit if self.curves else None
 
     @property
     def pressures_kpa(self) -> np.ndarray:
@@ -206,7 +210,6 @@ def simulate(
     start = time.perf_counter()
     bar = _progress_bar(progress, trials * len(p) * (1 + len(proto.closures(particle.radius))))
     curves, meshes, built = [], [], []
-    limit = None
     try:
         for trial in range(trials):
             mesh = mesh_particle(particle, mesh_size, seed + trial, *model.mesh_options)
@@ -215,7 +218,6 @@ def simulate(
                               progress=bar.update if bar else None, jobs=jobs,
                               built=built[-1], up_to_limit=up_to_limit and trial == 0)  # fmt: skip
             if curve.limit is not None:
-                limit = curve.limit
                 proto = replace(proto, pressures=tuple(map(float, curve.pressures)))
             curves.append(curve)
             meshes.append(mesh)
@@ -236,7 +238,6 @@ def simulate(
         meshes=tuple(meshes),
         built=tuple(built),
         wall_time=time.perf_counter() - start,
-        limit=limit,
     )
     if reservation is not None:
         from .io import write_result_files
