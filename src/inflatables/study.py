@@ -187,6 +187,16 @@ def in_cache(cases: Sequence[Case], cache: Path, retry_failed: bool = False) -> 
     return out
 
 
+def _seconds(case: Case) -> float:
+    """The estimated time of ``case`` on one core (s; 0 where it cannot be estimated)."""
+    from .estimates import estimate_case
+
+    try:
+        return estimate_case(case).seconds
+    except (AttributeError, TypeError, ValueError):
+        return 0.0
+
+
 def run_study(
     cases: Sequence[Case],
     cache: Path,
@@ -200,8 +210,10 @@ def run_study(
 
     ``executor``: any concurrent.futures executor (None: a process pool of ``jobs``
     workers, or this process when ``jobs == 1``; a case run in this process uses the cores
-    for its compression sweeps, min(cores, 4) processes). Each result is stored in ``cache`` the
-    moment it arrives, so an interrupted study loses at most the cases in flight.
+    for its compression sweeps, min(cores, 4) processes). An executor gets the cases
+    longest first (:func:`~inflatables.estimates.estimate_case`). Each result is stored in
+    ``cache`` the moment it arrives, so an interrupted study loses at most the cases in
+    flight.
     ``retry_failed``: recompute the cases cached as failures (after a change of solver
     or code that the key does not see), keep the cached results. ``task``: what an
     executor's workers run for a case (default :func:`run_case`).
@@ -230,7 +242,12 @@ def run_study(
             pool = executor or ProcessPoolExecutor(max_workers=min(jobs, len(todo)),
                                                    initializer=interrupts.worker_init)
             try:
-                futures = {pool.submit(task or run_case, cases[i]): i for i in todo}
+                # the longest cases first, so that the last ones to finish are short
+                # and no worker idles long at the end (the results do not depend on it)
+                futures = {
+                    pool.submit(task or run_case, cases[i]): i
+                    for i in sorted(todo, key=lambda i: -_seconds(cases[i]))
+                }
                 for future in interrupts.as_completed(list(futures)):  # sees Ctrl-C, SIGTERM
                     # let go of each future once read: a Dask cluster then forgets the
                     # result, and a worker that dies later costs no finished case again

@@ -253,3 +253,51 @@ def test_a_study_with_a_fitted_material_reports_its_band(tmp_path, monkeypatch, 
     assert "first-order propagation of the constants" in (out / "report.html").read_text()
     assert main(["study", "banded", "--uncertainty", "--out", str(tmp_path / "x")]) == 2
     assert "--uncertainty: give --material" in capsys.readouterr().err
+
+
+class _RecordingPool(ProcessPoolExecutor):
+    """A process pool that notes the label of each case in the order it is submitted."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.submitted: list[str] = []
+
+    def submit(self, fn, case, *args, **kwargs):
+        self.submitted.append(case.label)
+        return super().submit(fn, case, *args, **kwargs)
+
+
+def test_an_executor_gets_the_longest_cases_first(tmp_path):
+    """The cases go to the workers longest first (by their estimate), so the last to end
+    are short; the results come back in the study's order."""
+    from inflatables.estimates import estimate_case
+
+    a = small_cases()[0]
+    cases = [Case(a.particle, a.model, a.pressures_kpa, mesh_size=h, seed=1, label=f"h={h}")
+             for h in (3.0, 2.0, 2.5)]  # fmt: skip
+    seconds = [estimate_case(c).seconds for c in cases]
+    assert seconds[1] > seconds[2] > seconds[0]  # a finer mesh is a longer case
+    with _RecordingPool(2) as pool:
+        results = run_study(cases, tmp_path / "cache", executor=pool)
+    assert pool.submitted == ["h=2.0", "h=2.5", "h=3.0"]
+    assert [r["label"] for r in results] == ["h=3.0", "h=2.0", "h=2.5"]
+
+
+def test_jobs_auto_is_one_worker_per_core_up_to_one_per_case(monkeypatch):
+    import argparse
+
+    from inflatables.commands.study import jobs_arg, resolve_jobs
+
+    monkeypatch.setattr("os.cpu_count", lambda: 4)
+    cases = small_cases()
+    assert resolve_jobs("auto", cases) == 4
+    assert resolve_jobs("auto", cases[:3]) == 3
+    assert resolve_jobs("auto", cases[:1]) == 1  # one case: its sweeps use the cores
+    assert resolve_jobs("auto", []) == 1
+    assert resolve_jobs(2, cases) == 2
+    monkeypatch.setattr("inflatables.estimates.available_memory_mb", lambda: 800.0)
+    assert resolve_jobs("auto", cases) == 2  # half of 800 MB holds two of these cases
+    assert jobs_arg("auto") == "auto" and jobs_arg("3") == 3
+    for bad in ("0", "-1", "two"):
+        with pytest.raises(argparse.ArgumentTypeError, match="auto or an integer >= 1"):
+            jobs_arg(bad)

@@ -13,6 +13,7 @@ the authors' data repository) the measurements are drawn and compared. The exit 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -46,9 +47,10 @@ def add_run_args(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--trials", type=int, default=None,
                    help="N_r mesh realisations, for studies that have them")  # fmt: skip
-    p.add_argument("--jobs", type=int, default=1,
-                   help="cases run in parallel (default 1: one at a time, each using the "
-                        "cores for its compression sweeps)")  # fmt: skip
+    p.add_argument("--jobs", type=jobs_arg, default="auto",
+                   help="cases run in parallel, each on one core (default auto: one per core "
+                        "when the study has more cases than one; 1: one at a time, each "
+                        "using the cores for its compression sweeps)")  # fmt: skip
     p.add_argument("--cache", default=None, help="cache folder (default: OUT.cache)")
     p.add_argument(
         "--retry-failed",
@@ -96,8 +98,6 @@ def run_named(study: Study, args: argparse.Namespace, prog: str) -> int:
 
     start = time.perf_counter()
     try:
-        if args.jobs < 1:
-            raise ValueError(f"--jobs {args.jobs}: must be >= 1")
         if args.trials is not None and (args.trials < 1 or not study.has_trials):
             raise ValueError(
                 f"--trials {args.trials}: "
@@ -115,10 +115,12 @@ def run_named(study: Study, args: argparse.Namespace, prog: str) -> int:
     every = cases + [c for _, extra in bands.values() for c in extra]
     with reservation:
         cached = in_cache(every, cache, args.retry_failed)
+        todo = [c for c, hit in zip(every, cached, strict=True) if not hit]
+        jobs = resolve_jobs(args.jobs, todo)
         if not args.quiet:
-            _print_estimate(every, cached, args.jobs)
+            _print_estimate(todo, len(every), jobs)
         try:
-            results = run_study(every, cache, jobs=args.jobs, progress=not args.quiet,
+            results = run_study(every, cache, jobs=jobs, progress=not args.quiet,
                                 retry_failed=args.retry_failed)  # fmt: skip
         except Exception as exc:  # an unexpected error: report it, keep the finished cases
             print(f"{prog}: error: {exc}; finished cases are cached in {cache}",
@@ -161,13 +163,44 @@ def run_named(study: Study, args: argparse.Namespace, prog: str) -> int:
     return EXIT_OK
 
 
-def _print_estimate(cases, cached: list[bool], jobs: int) -> None:
+def jobs_arg(text: str) -> int | str:
+    """``--jobs``: ``auto`` or an integer >= 1."""
+    if text == "auto":
+        return text
+    try:
+        jobs = int(text)
+    except ValueError:
+        jobs = 0
+    if jobs < 1:
+        raise argparse.ArgumentTypeError(f"{text!r}: must be auto or an integer >= 1")
+    return jobs
+
+
+def resolve_jobs(jobs: int | str, todo: list) -> int:
+    """The case workers for ``--jobs``: ``auto`` is one per core, at most one per case to
+    compute and as many as half the available memory holds (1 when that is one: the
+    case then uses the cores for its sweeps).
+
+    Why cases in parallel: a case on one core wastes nothing, while a case's sweeps in
+    parallel wait for its meshing and its inflation and for its last sweep (the paper's
+    type I study: 661 s one case at a time, 574 s two at a time on 2 cores, the same
+    numbers).
+    """
+    if jobs != "auto":
+        return int(jobs)
+    from ..estimates import MEMORY_FRACTION, available_memory_mb, estimate_case
+
+    largest = max((estimate_case(c).memory_mb for c in todo), default=1.0)
+    fits = int(MEMORY_FRACTION * available_memory_mb() // max(largest, 1.0))
+    return max(1, min(os.cpu_count() or 1, len(todo), fits))
+
+
+def _print_estimate(todo: list, n_cases: int, jobs: int) -> None:
     """The study's cost before it runs: cases to compute and the time they take."""
     from ..estimates import duration, estimate_case
 
-    todo = [c for c, hit in zip(cases, cached, strict=True) if not hit]
     seconds = sum(estimate_case(c).seconds for c in todo) / max(1, min(jobs, len(todo) or 1))
-    print(f"estimate: {len(cases)} cases, {len(todo)} to compute ({len(cases) - len(todo)} "
+    print(f"estimate: {n_cases} cases, {len(todo)} to compute ({n_cases - len(todo)} "
           f"cached), about {duration(seconds)} with --jobs {jobs}", file=sys.stderr)  # fmt: skip
 
 
