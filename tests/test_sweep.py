@@ -175,3 +175,35 @@ def test_an_atlas_from_the_cache_alone_records_the_rest_as_pending(tmp_path):
     assert all("not computed yet" in r for r, o in zip(rows["reason"], rows["outcome"],
                                                        strict=True) if o == "pending")
     assert len(list(tmp_path.iterdir())) == 1  # nothing computed, nothing added
+
+
+def test_an_adaptive_sweep_adds_designs_where_the_surrogate_is_unsure_and_resumes(
+    tmp_path, capsys
+):
+    """--adaptive 2 --batch 1: two rounds, each one design picked from the surrogate of the
+    results so far, simulated, recorded in sweep.json; a rerun computes nothing."""
+    out = tmp_path / "atlas"
+    argv = ["sweep", "--particle", "I", "--n", "4", "--local", "--workers", "2", "--bounds",
+            TINY["bounds"], "--pressures", TINY["pressures"], "--mesh-per-t", "1.5",
+            "--adaptive", "2", "--batch", "1", "--out", str(out)]  # fmt: skip
+    assert main(argv) == 0
+    err = capsys.readouterr().err
+    assert "adaptive round 1: 1 designs" in err and "adaptive round 2: 1 designs" in err
+    info = json.loads((out / "sweep.json").read_text())
+    extra = info["adaptive"]["designs"]
+    assert len(extra) == 2 and len(info["adaptive"]["rounds"]) == 2
+    assert info["computed"] == 6 and sum(info["outcomes"].values()) == 6
+    space = DesignSpace("I", parse_bounds(TINY["bounds"]))
+    for row in extra:  # picked inside the bounds, none a design of the sample
+        assert all(space.bounds[n][0] <= v <= space.bounds[n][1]
+                   for n, v in zip(space.names, row, strict=True))  # fmt: skip
+    with open(out / "outcomes.csv") as fh:
+        designs = list(csv.DictReader(fh))
+    assert [d["design"] for d in designs] == ["0", "1", "2", "3", "4", "5"]
+    assert [float(designs[4][n]) for n in space.names] == pytest.approx(extra[0], rel=1e-9)
+    capsys.readouterr()
+    again = argv[:-1] + [str(tmp_path / "again"), "--cache", str(tmp_path / "atlas.cache")]
+    assert main(again) == 0
+    assert "0 computed, 6 from the cache" in capsys.readouterr().out
+    assert json.loads((tmp_path / "again" / "sweep.json").read_text())["adaptive"][
+        "designs"] == extra  # fmt: skip

@@ -106,16 +106,26 @@ class DesignSpace:
                                   R_over_t=ratios["R_over_t"], h_over_t=ratios["H_over_t"],
                                   thickness=t)  # fmt: skip
 
+    def point(self, index: int, ratios: dict[str, float]) -> DesignPoint:
+        """The design ``index`` of these ratios, with its particle or the reason it is none."""
+        try:
+            return DesignPoint(index, ratios, self.thickness, self.particle(ratios))
+        except GeometryError as exc:
+            return DesignPoint(index, ratios, self.thickness, None, str(exc))
+
     def sample(self, n: int, seed: int = 0, method: str = "sobol") -> list[DesignPoint]:
         """``n`` designs, each with its particle or the reason it is none."""
-        points = []
-        for i, row in enumerate(self.scaled(self.unit_sample(n, seed, method))):
-            ratios = {name: float(v) for name, v in zip(self.names, row, strict=True)}
-            try:
-                points.append(DesignPoint(i, ratios, self.thickness, self.particle(ratios)))
-            except GeometryError as exc:
-                points.append(DesignPoint(i, ratios, self.thickness, None, str(exc)))
-        return points
+        rows = self.scaled(self.unit_sample(n, seed, method))
+        return [self.point(i, dict(zip(self.names, map(float, row), strict=True)))
+                for i, row in enumerate(rows)]  # fmt: skip
+
+    def candidates(self, n: int = 1024, seed: int = 1) -> np.ndarray:
+        """``n`` Sobol points of the box (ratios, (m, d)), the feasible ones only: the pool
+        adaptive sampling picks from (:mod:`inflatables.adaptive`)."""
+        rows = self.scaled(self.unit_sample(n, seed, "sobol"))
+        keep = [self.point(0, dict(zip(self.names, map(float, r), strict=True))).particle
+                is not None for r in rows]  # fmt: skip
+        return rows[np.asarray(keep, dtype=bool)]
 
 
 def parse_bounds(text: str) -> dict[str, tuple[float, float]]:

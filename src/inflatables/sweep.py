@@ -53,9 +53,16 @@ class Sweep:
     mesh_per_t: float = 1.0
     seed: int = 0
     method: str = "sobol"
+    #: designs added after the sample (ratios in the order of ``space.names``), e.g. by
+    #: adaptive sampling (:func:`extend_adaptively`); numbered n, n + 1, ...
+    extra: tuple[tuple[float, ...], ...] = ()
 
     def points(self) -> list[DesignPoint]:
-        return self.space.sample(self.n, self.seed, self.method)
+        points = self.space.sample(self.n, self.seed, self.method)
+        for j, row in enumerate(self.extra):
+            ratios = {name: float(v) for name, v in zip(self.space.names, row, strict=True)}
+            points.append(self.space.point(self.n + j, ratios))
+        return points
 
     def cases(self, points: Sequence[DesignPoint] | None = None) -> list[Case | None]:
         """One case per design point (None where the point is infeasible)."""

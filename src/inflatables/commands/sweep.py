@@ -5,7 +5,11 @@ By default the sweep runs on a local Dask cluster (one single-threaded worker pr
 core); ``--scheduler ADDRESS`` runs the same sweep on an existing Dask cluster (start one
 with ``dask scheduler`` and ``dask worker ADDRESS --nthreads 1`` on each machine, with this
 package installed on every worker). Each design is cached (default: DIR.cache), so a
-killed sweep resumes, and ``--n`` larger with the same ``--seed`` extends it. Writes
+killed sweep resumes, and ``--n`` larger with the same ``--seed`` extends it.
+``--adaptive M`` then adds M designs, a batch at a time, where the surrogate of the
+results so far is least sure against the atlas's aims (:mod:`inflatables.adaptive`); the
+picks depend only on the results, so a rerun of the same command takes them from the
+cache and resumes. Writes
 DIR/atlas.csv (one row per design and pressure: k in N/mm, k0/t in N/mm^2, k/k0, R in
 mm, R/R0), DIR/outcomes.csv (one row per design: ok, limit, failed or infeasible, with
 the reason) and DIR/sweep.json (what was swept, how, how long it took).
@@ -18,9 +22,13 @@ import json
 import sys
 import time
 from collections import Counter
+from dataclasses import replace
 from pathlib import Path
 
+import numpy as np
+
 from .. import __version__
+from ..adaptive import AIMS, select
 from ..designspace import DEFAULT_BOUNDS, METHODS, DesignSpace, parse_bounds
 from ..io import write_table
 from ..models.continuum import ContinuumModel
@@ -58,6 +66,13 @@ def add_args(p: argparse.ArgumentParser) -> None:
                    default=1.0, help="mesh size as a multiple of t (default 1)")
     p.add_argument("--seed", type=int, default=0, help="the sample's seed")
     p.add_argument("--method", choices=METHODS, default="sobol", help="the sample's design")
+    p.add_argument("--adaptive", type=number(low=0, integer=True, what="adaptive designs"),
+                   default=0, metavar="M",
+                   help="after the sample, M more designs where the surrogate is least sure "
+                   "against the atlas's aims (inflatables.adaptive), in batches")  # fmt: skip
+    p.add_argument("--batch", type=number(low=1, integer=True, what="the batch"), default=16,
+                   help="adaptive designs picked per round, before the surrogate is refitted "
+                   "(default 16)")  # fmt: skip
     p.add_argument("--cache", default=None, help="cache folder (default: OUT.cache)")
     p.add_argument("--local", action="store_true",
                    help="run on a local process pool instead of Dask (same results)")
@@ -82,6 +97,29 @@ def _sweep(args: argparse.Namespace) -> Sweep:
                  args.method)  # fmt: skip
 
 
+def _fitted(sweep: Sweep, points, results):
+    """The surrogate of the sweep's results so far."""
+    from ..surrogate import Surrogate, design_quantities
+
+    atlas, outcomes = atlas_rows(points, results), outcome_rows(points, results)
+    if sum(o in ("ok", "limit") for o in outcomes["outcome"]) < 3:
+        raise ValueError("fewer than 3 designs have results: too few to fit a surrogate")
+    data = design_quantities(atlas, outcomes, sweep.space.names)
+    return Surrogate(sweep.space.bounds, data["x"], data["values"]).fit()
+
+
+def _extend(sweep: Sweep, points, results, pool, m: int) -> tuple[Sweep, dict]:
+    """The sweep with ``m`` more designs from ``pool`` (ratios, (c, d)) where the
+    surrogate of its results so far is least sure (:func:`inflatables.adaptive.select`),
+    and what was picked. A pool point already in the sweep is not picked again."""
+    surrogate = _fitted(sweep, points, results)
+    taken = {tuple(r) for r in sweep.extra}
+    free = np.array([tuple(r) not in taken for r in pool])
+    idx, scores = select(surrogate, pool[free], m)
+    rows = tuple(tuple(float(v) for v in pool[free][i]) for i in idx)
+    return replace(sweep, extra=sweep.extra + rows), {"designs": len(points), "scores": scores}
+
+
 def run(args: argparse.Namespace) -> int:
     prog = "inflatables sweep"
     start = time.perf_counter()
@@ -96,14 +134,36 @@ def run(args: argparse.Namespace) -> int:
     with reservation:
         from ..study import in_cache
 
-        cached = sum(in_cache([c for c in sweep.cases() if c is not None], cache))
-        try:
-            points, results = run_sweep(sweep, cache, args.scheduler, args.workers,
-                                        progress=not args.quiet, local=args.local,
-                                        cached_only=args.cached_only)  # fmt: skip
-        except OSError as exc:  # a scheduler that cannot be reached
-            print(f"{prog}: error: --scheduler {args.scheduler}: {exc}", file=sys.stderr)
-            return EXIT_FAILED
+        rounds: list[dict] = []
+        seen: set[str] = set()
+        cached = 0
+        pool = None
+        while True:
+            new = [c for c in sweep.cases() if c is not None and c.key() not in seen]
+            cached += sum(in_cache(new, cache))
+            seen.update(c.key() for c in new)
+            try:
+                points, results = run_sweep(sweep, cache, args.scheduler, args.workers,
+                                            progress=not args.quiet, local=args.local,
+                                            cached_only=args.cached_only)  # fmt: skip
+            except OSError as exc:  # a scheduler that cannot be reached
+                print(f"{prog}: error: --scheduler {args.scheduler}: {exc}", file=sys.stderr)
+                return EXIT_FAILED
+            wanted = args.adaptive - len(sweep.extra)
+            if wanted <= 0 or args.cached_only:
+                break
+            if pool is None:
+                pool = sweep.space.candidates(seed=sweep.seed + 1)
+            try:
+                sweep, picked = _extend(sweep, points, results, pool, min(wanted, args.batch))
+            except ValueError as exc:  # too few designs with results to fit a surrogate
+                print(f"{prog}: error: --adaptive: {exc}", file=sys.stderr)
+                return EXIT_FAILED
+            rounds.append(picked)
+            if not args.quiet:
+                print(f"adaptive round {len(rounds)}: {len(picked['scores'])} designs where "
+                      f"the surrogate's std is {picked['scores'][0]:.2f} to "
+                      f"{picked['scores'][-1]:.2f} times its aim", file=sys.stderr)  # fmt: skip
         outcomes = outcome_rows(points, results)
         counts = Counter(outcomes["outcome"])
         failures = Counter(
@@ -122,6 +182,8 @@ def run(args: argparse.Namespace) -> int:
             "method": sweep.method,
             "pressures_kPa": list(sweep.pressures_kpa),
             "mesh_per_t": sweep.mesh_per_t,
+            "adaptive": {"designs": [list(r) for r in sweep.extra], "batch": args.batch,
+                         "aims": AIMS, "rounds": rounds},
             "model": sweep.model.describe(),
             "executor": args.scheduler or ("local processes" if args.local else
                                            "dask LocalCluster"),  # fmt: skip
