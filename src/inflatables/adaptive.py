@@ -70,20 +70,18 @@ def _columns(surrogate: Surrogate, candidates: np.ndarray) -> list[_Column]:
     out = []
     for q in surrogate.quantities:
         base = q.split("@")[0]
-        if base not in AIMS or not np.isfinite(surrogate.values[q]).sum() >= 2:
+        if base not in AIMS or np.isfinite(surrogate.values[q]).sum() < 2:
             continue
         gp = surrogate._model(q)
         latent, noise = gp.kernel_.k1, float(gp.kernel_.k2.noise_level)
         train = gp.X_train_
         v = solve_triangular(gp.L_, latent(train, units), lower=True)
         diag = latent.diag(units) - np.einsum("ij,ij->j", v, v)
-        mean, _ = gp.predict(units, return_std=True)
         y_std = float(np.atleast_1d(gp._y_train_std)[0])
-        if surrogate._logarithmic(q):  # std of the log: times the median, then over the aim
-            scale = y_std * np.exp(mean) / AIMS[base]
-            if base == "k0_over_t":  # k0/t's aim is relative: the log's std itself
-                scale = np.full(len(units), y_std / AIMS[base])
-        else:
+        if surrogate._logarithmic(q) and base != "k0_over_t":
+            # the std of the log times the median, over an absolute aim
+            scale = y_std * np.exp(gp.predict(units)) / AIMS[base]
+        else:  # an absolute std over an absolute aim, or k0/t's log std over its relative one
             scale = np.full(len(units), y_std / AIMS[base])
         weight = holds(float(q.split("@")[1])) if "@" in q else np.ones(len(units))
         out.append(_Column(q, v, diag, scale, weight, noise, latent, units, []))

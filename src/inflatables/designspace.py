@@ -106,6 +106,10 @@ class DesignSpace:
                                   R_over_t=ratios["R_over_t"], h_over_t=ratios["H_over_t"],
                                   thickness=t)  # fmt: skip
 
+    def ratios(self, row) -> dict[str, float]:
+        """The ratios of one row of ratio values (in the order of :attr:`names`)."""
+        return dict(zip(self.names, map(float, row), strict=True))
+
     def point(self, index: int, ratios: dict[str, float]) -> DesignPoint:
         """The design ``index`` of these ratios, with its particle or the reason it is none."""
         try:
@@ -116,15 +120,13 @@ class DesignSpace:
     def sample(self, n: int, seed: int = 0, method: str = "sobol") -> list[DesignPoint]:
         """``n`` designs, each with its particle or the reason it is none."""
         rows = self.scaled(self.unit_sample(n, seed, method))
-        return [self.point(i, dict(zip(self.names, map(float, row), strict=True)))
-                for i, row in enumerate(rows)]  # fmt: skip
+        return [self.point(i, self.ratios(row)) for i, row in enumerate(rows)]
 
     def candidates(self, n: int = 1024, seed: int = 1) -> np.ndarray:
         """``n`` Sobol points of the box (ratios, (m, d)), the feasible ones only: the pool
         adaptive sampling picks from (:mod:`inflatables.adaptive`)."""
         rows = self.scaled(self.unit_sample(n, seed, "sobol"))
-        keep = [self.point(0, dict(zip(self.names, map(float, r), strict=True))).particle
-                is not None for r in rows]  # fmt: skip
+        keep = [self.point(0, self.ratios(r)).particle is not None for r in rows]
         return rows[np.asarray(keep, dtype=bool)]
 
 

@@ -60,8 +60,7 @@ class Sweep:
     def points(self) -> list[DesignPoint]:
         points = self.space.sample(self.n, self.seed, self.method)
         for j, row in enumerate(self.extra):
-            ratios = {name: float(v) for name, v in zip(self.space.names, row, strict=True)}
-            points.append(self.space.point(self.n + j, ratios))
+            points.append(self.space.point(self.n + j, self.space.ratios(row)))
         return points
 
     def cases(self, points: Sequence[DesignPoint] | None = None) -> list[Case | None]:

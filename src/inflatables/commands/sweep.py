@@ -114,9 +114,9 @@ def _extend(sweep: Sweep, points, results, pool, m: int) -> tuple[Sweep, dict]:
     and what was picked. A pool point already in the sweep is not picked again."""
     surrogate = _fitted(sweep, points, results)
     taken = {tuple(r) for r in sweep.extra}
-    free = np.array([tuple(r) not in taken for r in pool])
-    idx, scores = select(surrogate, pool[free], m)
-    rows = tuple(tuple(float(v) for v in pool[free][i]) for i in idx)
+    free = pool[np.array([tuple(r) not in taken for r in pool])]
+    idx, scores = select(surrogate, free, m)
+    rows = tuple(tuple(float(v) for v in free[i]) for i in idx)
     return replace(sweep, extra=sweep.extra + rows), {"designs": len(points), "scores": scores}
 
 
