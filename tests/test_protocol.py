@@ -8,14 +8,25 @@ import csv
 import numpy as np
 import pytest
 
+from inflatables import protocol as protocol_module
 from inflatables.cli import main
 from inflatables.geometry import TypeI
 from inflatables.meshing import mesh_particle
 from inflatables.models.continuum import ContinuumModel
 from inflatables.models.network import SpringModel
-from inflatables.protocol import PressureLimitError, Protocol, run_curve
+from inflatables.protocol import (
+    Compressions,
+    Inflated,
+    PressureLimitError,
+    Protocol,
+    SolverStats,
+    compress,
+    experiment,
+    inflate,
+    run_curve,
+)
 from inflatables.solvers import SolverOptions
-from inflatables.units import PSI_IN_KPA
+from inflatables.units import PSI_IN_KPA, kpa_to_mpa
 
 
 def test_closures_follow_the_experiments():
@@ -191,6 +202,57 @@ def test_k0_does_not_depend_on_the_other_pressures_nor_on_jobs(tmp_path, mesh_si
         runs = [("0,0.2psi", 1), ("0,0.2psi", 2)]
     results = [_k0(tmp_path, f"run{i}", p, j, mesh_size) for i, (p, j) in enumerate(runs)]
     assert all(r == results[0] for r in results), results  # identical to the last digit
+
+
+def test_a_sweep_on_the_factoriser_its_process_kept_is_a_fresh_ones():
+    """A process keeps its sweeps' factoriser from one sweep of a mesh to the next (the
+    pattern and analysis, not the numeric state): the 3 kPa sweep run after the p = 0
+    one in the same process gives the forces it gives on a fresh factoriser, to the bit."""
+    spec = TypeI.from_ratios(r_over_t=0.0)
+    model = ContinuumModel()
+    mesh = mesh_particle(spec, 2.0, 0, *model.mesh_options)
+    exp = experiment(spec, model, mesh, Protocol((0.0, kpa_to_mpa(3.0))))
+    states = inflate(exp, exp.factoriser(), SolverStats(), lambda n: None)
+    protocol_module._SWEEP_FACTORISER.clear()
+    fresh = compress(exp, states[1].pressure, states[1].x)
+    assert exp.sweep_factoriser() is exp.sweep_factoriser()  # kept, by the mesh's ordering
+    compress(exp, states[0].pressure, states[0].x)
+    again = compress(exp, states[1].pressure, states[1].x)  # on the p = 0 sweep's factoriser
+    assert np.array_equal(again.forces, fresh.forces) and np.array_equal(again.x, fresh.x)
+    assert again.iterations == fresh.iterations
+
+
+class _RecordingPool:
+    """A pool that records which sweep it is handed (and runs none)."""
+
+    def __init__(self):
+        self.handed: list[float] = []
+
+    def apply_async(self, func, args, callback=None, error_callback=None):
+        self.handed.append(args[1][1])  # the task's pressure
+
+
+def test_free_workers_take_the_highest_pressure_inflated_so_far():
+    """Two workers: the first two states inflated go out at once; each worker that frees
+    up then takes the highest pressure waiting, so short low-pressure sweeps end the curve."""
+
+    class Experiment:  # what Compressions reads of one
+        protocol = Protocol(tuple(kpa_to_mpa(v) for v in (0.0, 1.0, 2.0, 3.0, 4.0)))
+        closures = np.array([0.35])
+
+    compressions = Compressions(Experiment(), 2, lambda n: None)
+    if not compressions.parallel:
+        pytest.skip("this platform cannot fork worker processes")
+    pool = compressions.pool = _RecordingPool()
+    for kpa in (0.0, 1.0, 2.0):
+        compressions.submit(Inflated(kpa_to_mpa(kpa), np.zeros((1, 3)), 0))
+    assert pool.handed == [0.0, kpa_to_mpa(1.0)]  # 2.0 waits for a free worker
+    for kpa in (3.0, 4.0):
+        compressions.submit(Inflated(kpa_to_mpa(kpa), np.zeros((1, 3)), 0))
+    compressions._finished(None)  # a worker frees up: the highest waiting is 4 kPa
+    compressions._finished(None)
+    compressions._finished(None)
+    assert pool.handed == [kpa_to_mpa(v) for v in (0.0, 1.0, 4.0, 3.0, 2.0)]
 
 
 def test_one_moving_plate_gives_the_same_forces(paper_particle, coarse_mesh):

@@ -27,6 +27,7 @@ import math
 import multiprocessing
 import multiprocessing.pool
 import os
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
@@ -276,8 +277,29 @@ class Experiment:
     staggering: Staggering = Staggering()
 
     def factoriser(self) -> Cholesky:
-        """A fresh sparse Cholesky with the mesh's ordering."""
-        return Cholesky(dof_permutation(self.ordering))
+        """A fresh sparse Cholesky with the mesh's ordering. Between smooth plates the held
+        DOFs leave its pattern; between rough ones they stay as identity rows: on the
+        corrugated lattice a last-bit change of a factor can select another local
+        minimum (up to 2.6% in the spring network's k on the type II study), so that
+        path is kept as its results were computed."""
+        return Cholesky(dof_permutation(self.ordering), drop_held=self.built.contact.smooth)
+
+    def sweep_factoriser(self) -> Cholesky:
+        """The factoriser of a compression sweep: this process's last one if it was made for
+        the same ordering, its numeric state dropped (:meth:`Cholesky.forget`), so that
+        the sweeps a process runs on one mesh share the sparsity pattern and the symbolic
+        analysis and each still starts as on a fresh factoriser."""
+        key = self.ordering.tobytes()
+        kept = _SWEEP_FACTORISER.get(key)
+        if kept is None:
+            _SWEEP_FACTORISER.clear()
+            kept = _SWEEP_FACTORISER[key] = self.factoriser()
+        kept.forget()
+        return kept
+
+
+#: The last sweep factoriser of this process, by the ordering it was made for.
+_SWEEP_FACTORISER: dict[bytes, Cholesky] = {}
 
 
 @dataclass(frozen=True, eq=False)
@@ -424,11 +446,13 @@ def compress(exp: Experiment, pressure: float, x_inflated: np.ndarray) -> Sweep:
     intermediate closures are solved and committed in turn (friction sees a finer
     loading path) and only the protocol's closures are recorded.
 
-    A sweep starts from a fresh factoriser and secant memory, so its result depends on
-    its own pressure and inflated state only, not on which other pressures were asked
+    A sweep starts from a factoriser without numeric state (its pattern and analysis
+    kept from the process's last sweep of the mesh, :meth:`Experiment.sweep_factoriser`)
+    and a fresh secant memory, so its result depends on its own pressure and inflated
+    state only, not on which other pressures were asked
     for nor on the order the sweeps run in (serially or in parallel).
     """
-    linear = exp.factoriser()
+    linear = exp.sweep_factoriser()
     load = PressureLoad(exp.volume, pressure)
     contact = exp.built.contact.with_anchors(x_inflated)
     left0, right0 = contact.touching(x_inflated)
@@ -526,6 +550,11 @@ class Compressions:
     the inflation is done. A sweep depends on its own pressure and state only, so the
     results do not depend on the schedule. Use as a context manager: leaving it on an
     error, Ctrl-C or SIGTERM stops the workers at once.
+
+    The workers are handed one sweep at a time, and a worker that frees up takes the
+    highest pressure inflated so far: the sweeps of the most inflated particles take the
+    most iterations, so the last sweeps to run, while other workers may idle, are short
+    ones (longest first).
     """
 
     def __init__(self, exp: Experiment, jobs: int, tick):
@@ -537,41 +566,75 @@ class Compressions:
         self.workers = min(jobs, len(exp.protocol.pressures))
         self.pool: multiprocessing.pool.Pool | None = None
         self.tasks: list[tuple[int, float, np.ndarray]] = []
-        self.pending: list = []
+        self.waiting: list[tuple[int, float, np.ndarray]] = []  # inflated, not yet handed out
+        self.pending: dict[int, multiprocessing.pool.AsyncResult] = {}
+        self.running = 0
+        self.lock = threading.Lock()
 
     def __enter__(self) -> Compressions:
         return self
 
     def __exit__(self, kind, value, traceback) -> None:
         if self.pool is not None:
+            with self.lock:
+                pool, self.pool = self.pool, None  # no more hand-outs from the callbacks
             if kind is None:
-                self.pool.close()
+                pool.close()
             else:  # an error, Ctrl-C or SIGTERM: stop the workers now
-                self.pool.terminate()
-            self.pool.join()
+                pool.terminate()
+            pool.join()
 
     def submit(self, state: Inflated) -> None:
         """Start (or queue) the sweep of the next inflated state."""
         task = (len(self.tasks), state.pressure, state.x)
         self.tasks.append(task)
         if self.parallel:
-            if self.pool is None:
-                ctx = multiprocessing.get_context("fork")
-                self.pool = ctx.Pool(self.workers, initializer=_worker_init)
-            self.pending.append(self.pool.apply_async(_compress_task, (self.exp, task)))
+            with self.lock:
+                if self.pool is None:
+                    ctx = multiprocessing.get_context("fork")
+                    self.pool = ctx.Pool(self.workers, initializer=_worker_init)
+                self.waiting.append(task)
+                self._hand_out()
+
+    def _hand_out(self) -> None:
+        """Give free workers the highest pressures waiting (call with the lock held)."""
+        while self.pool is not None and self.waiting and self.running < self.workers:
+            task = max(self.waiting, key=lambda t: t[1])
+            self.waiting.remove(task)
+            self.running += 1
+            self.pending[task[0]] = self.pool.apply_async(
+                _compress_task, (self.exp, task), callback=self._finished,
+                error_callback=self._finished,
+            )  # fmt: skip
+
+    def _finished(self, _result) -> None:
+        """A sweep ended (the pool's result thread): its worker takes the next one."""
+        with self.lock:
+            self.running -= 1
+            self._hand_out()
 
     def results(self) -> list[Sweep]:
         """The sweeps of every submitted state, in order (waits that see Ctrl-C and
         SIGTERM, :mod:`inflatables.interrupts`)."""
         sweeps: dict[int, Sweep] = {}
-        if self.pool is None:
+        if not self.parallel:
             for i, p, x in self.tasks:
                 sweeps[i] = compress(self.exp, p, x)
                 self.tick(len(self.exp.closures))
-        else:
-            for pending in self.pending:
-                i, sweep = interrupts.wait(pending)
-                sweeps[i] = sweep
+            return [sweeps[i] for i in range(len(self.tasks))]
+        while len(sweeps) < len(self.tasks):
+            with self.lock:
+                ready = [i for i, r in self.pending.items() if i not in sweeps and r.ready()]
+                oldest = min((i for i in self.pending if i not in sweeps), default=None)
+            if not ready and oldest is not None:  # wait on one (sees Ctrl-C, SIGTERM)
+                ready = [oldest]
+            if not ready:
+                interrupts.check()
+                time.sleep(interrupts.POLL)
+                continue
+            for i in ready:
+                j, sweep = interrupts.wait(self.pending[i])
+                sweeps[j] = sweep
                 self.tick(len(self.exp.closures))
         return [sweeps[i] for i in range(len(self.tasks))]
 

@@ -8,13 +8,14 @@ from dataclasses import replace
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
+import scipy.sparse.linalg as spla
 
 from inflatables.geometry import TypeI
 from inflatables.materials import PRESETS
 from inflatables.meshing import mesh_particle
 from inflatables.models.continuum import ContinuumModel
 from inflatables.protocol import Protocol, SolverStats, compress, experiment, inflate
-from inflatables.solvers.lagging import KRYLOV_TOL, coupled_step
+from inflatables.solvers.lagging import KRYLOV_TOL, coupled_step, gmres_cycle
 from inflatables.solvers.policies import Staggering
 from inflatables.units import kpa_to_mpa
 
@@ -55,6 +56,35 @@ def test_the_coupled_step_solves_the_unsymmetric_system(rng):
     expected = np.linalg.solve((h + c)[np.ix_(keep, keep)], rhs[keep])
     assert np.allclose(d[keep], expected, rtol=1e-8, atol=1e-12)
     assert np.all(d[fixed] == 0.0)
+
+
+def test_one_gmres_cycle_is_scipys_without_its_closing_residual(rng):
+    """gmres_cycle takes SciPy's iterate (restart vectors, maxiter=1) with one product
+    fewer: SciPy checks the true residual after the cycle, a back-solve here."""
+    n = 80
+    a = np.eye(n) + 0.2 * rng.standard_normal((n, 6)) @ rng.standard_normal((6, n))
+    b = rng.standard_normal(n)
+    x0 = b + 0.1 * rng.standard_normal(n)
+    products = {"scipy": 0, "ours": 0}
+
+    def counted(name):
+        def matvec(v):
+            products[name] += 1
+            return a @ v
+
+        return matvec
+
+    for rtol in (1e-3, 1e-10):
+        products.update(scipy=0, ours=0)
+
+        operator = spla.LinearOperator((n, n), matvec=counted("scipy"), dtype=float)
+        expected, _ = spla.gmres(operator, b, x0=x0, rtol=rtol, atol=0.0, restart=30,
+                                 maxiter=1)  # fmt: skip
+        got = gmres_cycle(counted("ours"), b, x0, rtol, 30)
+        assert np.allclose(got, expected, rtol=1e-12, atol=1e-14)
+        assert products["ours"] == products["scipy"] - 1
+        assert np.linalg.norm(a @ got - b) <= 1.01 * rtol * np.linalg.norm(b)
+    assert np.array_equal(gmres_cycle(counted("ours"), np.zeros(n), x0, 1e-3, 30), np.zeros(n))
 
 
 def test_a_frictional_closure_follows_its_lag_to_the_passes_answer():

@@ -76,3 +76,45 @@ def test_kept_slots_follow_new_values_and_new_patterns(rng):
     grown = BlockHessian.concatenate([pair, diag, extra])
     chol.factor_shifted(grown, 0.0)
     assert np.allclose(chol.solve(b), np.linalg.solve(grown.toarray(), b), rtol=1e-10)
+
+
+@pytest.mark.parametrize("drop_held", [True, False])
+def test_held_dofs_leave_the_pattern_and_a_new_mask_gets_its_own(rng, drop_held):
+    """Held rows and columns are dropped from CHOLMOD's matrix (their diagonal kept at the
+    scale), or kept as identity rows: each mask, and none, solves its own system,
+    switching back and forth."""
+    pair, diag = _parts(rng)
+    h = BlockHessian.concatenate([pair, diag])
+    n = 3 * pair.n_nodes
+    masks = [np.zeros(n, dtype=bool) for _ in range(2)]
+    masks[0][[0, 7, 20]] = True
+    masks[1][[1, 2, 30, 35]] = True
+    chol = Cholesky(drop_held=drop_held)
+    for fixed in (masks[0], masks[1], None, masks[0]):
+        b = rng.standard_normal(n)
+        if fixed is not None:
+            b[fixed] = 0.0
+        chol.factor_shifted(h, 1e-3, fixed)
+        expected = np.linalg.solve(_dense_shifted(h, 1e-3, fixed), b)
+        assert np.allclose(chol.solve(b), expected, rtol=1e-10, atol=1e-12)
+        if fixed is not None:
+            assert np.all(chol.solve(b)[fixed] == 0.0)
+
+
+def test_a_forgotten_factoriser_works_as_a_fresh_one(rng):
+    """forget() keeps the pattern and the analysis, drops the numeric state: what follows
+    is what a fresh factoriser gives, to the bit."""
+    pair, diag = _parts(rng)
+    h = BlockHessian.concatenate([pair, diag])
+    fixed = np.zeros(3 * pair.n_nodes, dtype=bool)
+    fixed[[4, 5]] = True
+    used = Cholesky(drop_held=True)
+    used.factor_shifted(BlockHessian.concatenate([pair.scaled(2.0), diag]), 1e-2, fixed)
+    used.shift_hint = 1e-3
+    used.forget()
+    assert not used.has_factor and used.shift_hint == 0.0
+    fresh = Cholesky(drop_held=True)
+    b = rng.standard_normal(3 * pair.n_nodes)
+    for chol in (used, fresh):
+        chol.factor_shifted(h, 1e-6, fixed)
+    assert np.array_equal(used.solve(b), fresh.solve(b))

@@ -22,7 +22,7 @@ from collections.abc import Callable
 from typing import Protocol
 
 import numpy as np
-import scipy.sparse.linalg as spla
+from scipy.linalg.lapack import dlartg
 
 from ..contracts import EnergyTerm
 
@@ -77,11 +77,73 @@ def coupled_step(
         def c(v: np.ndarray) -> np.ndarray:
             return coupling @ v
 
-    n = step.size
-    operator = spla.LinearOperator((n, n), matvec=lambda v: v + solve(c(v)), dtype=float)
-    out, _info = spla.gmres(operator, step, x0=step, rtol=rtol, atol=0.0,
-                            restart=KRYLOV_MAXITER, maxiter=1)  # fmt: skip
-    return np.asarray(out)
+    return gmres_cycle(lambda v: v + solve(c(v)), step, step, rtol, KRYLOV_MAXITER)
+
+
+def gmres_cycle(
+    matvec: Callable[[np.ndarray], np.ndarray], b: np.ndarray, x0: np.ndarray, rtol: float,
+    restart: int,
+) -> np.ndarray:  # fmt: skip
+    """One cycle of GMRES for A x = b from ``x0``: at most ``restart`` Krylov vectors,
+    stopped when the least-squares residual falls to ``rtol`` |b|.
+
+    The iterate of ``scipy.sparse.linalg.gmres(A, b, x0=x0, rtol=rtol, atol=0,
+    restart=restart, maxiter=1)`` (modified Gram-Schmidt, Givens rotations), without the
+    true residual SciPy computes after the cycle and this caller does not use: here each
+    product with A costs a back-solve.
+    """
+    bnorm = float(np.linalg.norm(b))
+    x = np.array(x0, dtype=float)
+    if bnorm == 0.0:
+        return np.array(b, dtype=float)
+    tol = rtol * bnorm
+    r = b - matvec(x) if x.any() else np.array(b, dtype=float)
+    rnorm = float(np.linalg.norm(r))
+    if rnorm < tol:
+        return x
+    restart = min(restart, x.size)
+    v = np.empty((restart + 1, x.size))
+    h = np.zeros((restart, restart + 1))
+    givens = np.zeros((restart, 2))
+    rhs = np.zeros(restart + 1)
+    v[0] = r / rnorm
+    rhs[0] = rnorm
+    eps = np.finfo(float).eps
+    col = 0
+    for col in range(restart):
+        w = matvec(v[col])
+        h0 = np.linalg.norm(w)
+        for k in range(col + 1):
+            h[col, k] = v[k] @ w
+            w -= h[col, k] * v[k]
+        h1 = np.linalg.norm(w)
+        h[col, col + 1] = h1
+        v[col + 1] = w
+        breakdown = h1 <= eps * h0
+        if breakdown:
+            h[col, col + 1] = 0.0
+        else:
+            v[col + 1] *= 1.0 / h1
+        for k in range(col):
+            cos, sin = givens[k]
+            n0, n1 = h[col, k], h[col, k + 1]
+            h[col, k], h[col, k + 1] = cos * n0 + sin * n1, -sin * n0 + cos * n1
+        cos, sin, mag = dlartg(h[col, col], h[col, col + 1])
+        givens[col] = cos, sin
+        h[col, col], h[col, col + 1] = mag, 0.0
+        rhs[col], rhs[col + 1] = cos * rhs[col], -sin * rhs[col]
+        if abs(rhs[col + 1]) <= tol or breakdown:
+            break
+    if h[col, col] == 0:
+        rhs[col] = 0.0
+    y = rhs[: col + 1].copy()
+    for k in range(col, 0, -1):
+        if y[k] != 0:
+            y[k] /= h[k, k]
+            y[:k] -= y[k] * h[k, :k]
+    if y[0] != 0:
+        y[0] /= h[0, 0]
+    return x + y @ v[: col + 1]
 
 
 class FollowingLag:

@@ -132,6 +132,7 @@ class _Layout:
         self.lower[lower] = where
         self.diagonal = np.flatnonzero(self.rows == self.cols)
         self._fixed: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._fixed_in_place: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     def slots(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray | None:
         """Block slots of the pairs (rows, cols), or None if one is outside the pattern."""
@@ -153,13 +154,25 @@ class _Layout:
         return index.ravel()
 
     def held(self, fixed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Value positions in a held DOF's row or column, and the diagonal ones among them
-        (cached for the last mask)."""
+        """The value positions kept when the DOFs ``fixed`` are held (those outside a held
+        DOF's row and column, and every diagonal), and the held diagonals among them as
+        positions in the kept values (cached for the last mask)."""
         if self._fixed is None or not np.array_equal(self._fixed[0], fixed):
+            held = fixed[self.rows] | fixed[self.cols]
+            keep = np.flatnonzero(~held | (self.rows == self.cols))
+            diag = np.flatnonzero(held[keep])
+            self._fixed = (fixed.copy(), keep, diag)
+        return self._fixed[1], self._fixed[2]
+
+    def held_in_place(self, fixed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The value positions in a held DOF's row or column, and the diagonal ones among
+        them (the held DOFs kept in the pattern as identity rows; cached for the last
+        mask)."""
+        if self._fixed_in_place is None or not np.array_equal(self._fixed_in_place[0], fixed):
             zero = np.flatnonzero(fixed[self.rows] | fixed[self.cols])
             diag = self.diagonal[fixed[self.rows[self.diagonal]]]
-            self._fixed = (fixed.copy(), zero, diag)
-        return self._fixed[1], self._fixed[2]
+            self._fixed_in_place = (fixed.copy(), zero, diag)
+        return self._fixed_in_place[1], self._fixed_in_place[2]
 
 
 class Cholesky:
@@ -175,9 +188,17 @@ class Cholesky:
     permutation : optional fill-reducing DOF ordering (e.g. from
         :func:`fill_reducing_ordering`); CHOLMOD's AMD is used otherwise.
     backend : ``"cholmod"`` (default when available) or ``"superlu"``.
+    drop_held : leave the rows and columns of held DOFs out of CHOLMOD's pattern (a
+        smaller analysis and factor: on the type I eighth model 8% faster factorisations
+        and 10% faster back-solves). The default keeps them in the pattern as identity
+        rows: the same matrix, but the factors differ in the last bits, and a minimiser
+        whose path turns on them (the spring network between rough plates) would move.
     """
 
-    def __init__(self, permutation: np.ndarray | None = None, backend: str | None = None):
+    def __init__(
+        self, permutation: np.ndarray | None = None, backend: str | None = None,
+        drop_held: bool = False,
+    ):  # fmt: skip
         if backend is None:
             backend = "cholmod" if HAVE_CHOLMOD else "superlu"
         if backend not in ("cholmod", "superlu"):
@@ -187,15 +208,26 @@ class Cholesky:
         self.backend = backend
         self.certifies_definiteness = backend == "cholmod"
         self.permutation = permutation
+        self.drop_held = drop_held
         self._layout: _Layout | None = None
         self._slots: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self._base: np.ndarray | None = None  # lower-triangle values of ``_assembled``
         self._assembled = None
         self._matrix = None
+        self._kept: np.ndarray | None = None  # the value positions ``_matrix`` was made of
         self._symbolic = None
         self._factor = None
         self.n_factorizations = 0
         self.shift_hint = 0.0  # last relative shift a caller found to work
+
+    def forget(self) -> None:
+        """Drop the numeric state (the factorisation, the values last assembled, the shift
+        hint) and keep the pattern, its slots and the symbolic analysis: the instance then
+        factorises and solves as a fresh one would, without redoing the analysis."""
+        self._factor = None
+        self._assembled = None
+        self._base = None
+        self.shift_hint = 0.0
 
     # -- block Hessians ------------------------------------------------------------------
     def factor_shifted(self, h, relative_shift: float, fixed: np.ndarray | None = None) -> float:
@@ -228,11 +260,16 @@ class Cholesky:
         scale = float(np.mean(np.abs(vals[lay.diagonal]))) or 1.0
         mu = relative_shift * scale
         vals[lay.diagonal] += mu
-        if fixed is not None:
-            zero, diag = lay.held(fixed)
+        keep = None
+        if fixed is not None and self.drop_held:
+            keep, diag = lay.held(fixed)
+            vals = vals[keep]
+            vals[diag] = scale
+        elif fixed is not None:
+            zero, diag = lay.held_in_place(fixed)
             vals[zero] = 0.0
             vals[diag] = scale
-        self._numeric(vals)
+        self._numeric(vals, keep)
         return mu
 
     def _assemble(self, h) -> np.ndarray:
@@ -268,16 +305,22 @@ class Cholesky:
             self._slots[id(part.rows)] = (part.rows, part.cols, index)
         return index
 
-    def _numeric(self, vals: np.ndarray) -> None:
+    def _numeric(self, vals: np.ndarray, keep: np.ndarray | None) -> None:
+        """Factorise the layout's values ``vals`` (those at the positions ``keep`` only,
+        when given: a held DOF's row and column leave the pattern, so the analysis and
+        the factor skip them)."""
         self.n_factorizations += 1
         layout = self._layout
         assert layout is not None
-        if self._matrix is None:
+        if self._matrix is None or keep is not self._kept:
             size = 3 * layout.n_nodes
+            rows, cols = (layout.rows, layout.cols) if keep is None else (
+                layout.rows[keep], layout.cols[keep])  # fmt: skip
+            self._kept = keep
             self._matrix = cvxopt.spmatrix(
                 cvxopt.matrix(vals),
-                cvxopt.matrix(layout.rows.astype(np.int64)),
-                cvxopt.matrix(layout.cols.astype(np.int64)),
+                cvxopt.matrix(rows.astype(np.int64)),
+                cvxopt.matrix(cols.astype(np.int64)),
                 (size, size),
             )
             if self.permutation is not None:

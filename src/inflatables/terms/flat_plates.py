@@ -28,6 +28,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
+import numba
 import numpy as np
 
 from ..elements import triangle_rule, triangle_shape
@@ -77,7 +78,7 @@ class FlatPlates:
 
     def points(self, x: np.ndarray) -> np.ndarray:
         """Positions (F, Q, 3) of the contact quadrature points."""
-        return np.einsum("qa,fai->fqi", self.shape, x[self.faces])
+        return _points(self.shape, self.faces, np.ascontiguousarray(x, dtype=float))
 
     def _penetration(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """d (F, Q) >= 0 past the plate and the outward normal sign (+1 right, -1 left)."""
@@ -182,59 +183,34 @@ class FlatPlates:
 
     # -- energy ---------------------------------------------------------------------------
     def _terms(self, x: np.ndarray, second: bool):
-        p = self.points(x)
-        d, sign = self._penetration(p)
-        kn, kt = self.normal_stiffness, self.tangential_stiffness
-        w = self.weights
-        energy = 0.5 * kn * np.sum(w * d * d)
-        gq = np.zeros(p.shape)  # dE/dp at each point (F, Q, 3)
-        gq[..., 0] = w * kn * d * sign
-        hq = np.zeros(p.shape + (3,)) if second else None
-        if hq is not None:
-            hq[..., 0, 0] = w * kn * (d > 0)
-        if self.mu > 0 and self.anchors is not None:
-            anchors, lag_pressure = self._history()
-            active = lag_pressure > 0
-            tau_c = self._slip_limit()
-            s = p[..., 1:] - anchors
-            norm = np.linalg.norm(s, axis=-1)
-            stick = active & (kt * norm <= tau_c)
-            slip = active & ~stick
-            energy += np.sum(w * np.where(stick, 0.5 * kt * norm**2, 0.0))
-            safe = np.maximum(norm, 1e-300)
-            tc = np.where(slip, tau_c, 0.0)
-            energy += np.sum(w * np.where(slip, tc * norm - tc**2 / (2 * kt), 0.0))
-            gt = np.where(stick[..., None], kt * s, 0.0) + np.where(
-                slip[..., None], tc[..., None] * s / safe[..., None], 0.0
-            )
-            gq[..., 1:] += w[..., None] * gt
-            if hq is not None:
-                eye = np.eye(2)
-                n = s / safe[..., None]
-                ht = np.where(stick[..., None, None], kt * eye, 0.0) + np.where(
-                    slip[..., None, None],
-                    (tc / safe)[..., None, None] * (eye - n[..., :, None] * n[..., None, :]),
-                    0.0,
-                )
-                hq[..., 1:, 1:] += w[..., None, None] * ht
-        return energy, gq, hq
+        """The energy, and per contact point its gradient gq (F, Q, 3) and, if ``second``,
+        its Hessian hq (F, Q, 3, 3) with respect to the point's position."""
+        friction = self.mu > 0 and self.anchors is not None
+        if friction:
+            anchors, tau_c = self._history()[0], self._slip_limit()
+            lag = self._history()[1]
+        else:
+            anchors, tau_c, lag = np.zeros((0, 0, 2)), np.zeros((0, 0)), np.zeros((0, 0))
+        left = self.left
+        return _contact_terms(
+            self.points(x), self.weights, self.right, 0.0 if left is None else float(left),
+            left is None, self.normal_stiffness, self.tangential_stiffness, friction,
+            anchors, tau_c, lag, second,
+        )  # fmt: skip
 
     def value(self, x: np.ndarray) -> float:
         return float(self._terms(x, False)[0])
 
     def value_and_gradient(self, x: np.ndarray) -> tuple[float, np.ndarray]:
         energy, gq, _ = self._terms(x, False)
-        g = np.einsum("qa,fqi->fai", self.shape, gq)
-        out = np.zeros((self.n_nodes, 3))
-        np.add.at(out, self.faces, g)
-        return float(energy), out
+        return float(energy), _face_gradient(self.shape, self.faces, gq, self.n_nodes)
 
     def hessian(self, x: np.ndarray, definite: bool = False) -> BlockHessian:
         """Exact Hessian (the contact and friction energies are convex: always PSD)."""
         _, _, hq = self._terms(x, True)
         touched = np.flatnonzero(np.any(hq.reshape(len(self.faces), -1) != 0, axis=1))
         f = self.faces[touched]
-        blocks = np.einsum("qa,qb,fqij->fabij", self.shape, self.shape, hq[touched])
+        blocks = _face_blocks(self.shape, touched, hq)
         n = f.shape[1]
         rows = np.repeat(f, n, axis=1).ravel()
         cols = np.tile(f, (1, n)).ravel()
@@ -287,3 +263,104 @@ def flat_plates(
         normal_stiffness=float(normal_stiffness), tangential_stiffness=float(kt), mu=float(mu),
         left=None if mirrored else -np.inf,
     )  # fmt: skip
+
+
+# -- kernels ------------------------------------------------------------------------------
+
+
+@numba.njit(cache=True)
+def _points(shape, faces, x):
+    """Positions (F, Q, 3) of the quadrature points: sum_a shape[q, a] x[faces[f, a]]."""
+    n_f, n_q, n_a = faces.shape[0], shape.shape[0], shape.shape[1]
+    p = np.zeros((n_f, n_q, 3))
+    for f in range(n_f):
+        for q in range(n_q):
+            for a in range(n_a):
+                node, s = faces[f, a], shape[q, a]
+                for i in range(3):
+                    p[f, q, i] += s * x[node, i]
+    return p
+
+
+@numba.njit(cache=True)
+def _contact_terms(p, w, right, left, mirrored, kn, kt, friction, anchors, tau_c, lag, second):
+    """Penalty contact and lagged Coulomb friction at each point (see the module doc):
+    the energy, dE/dp (F, Q, 3) and, if ``second``, d2E/dp2 (F, Q, 3, 3) (else (0, 0, 3, 3)).
+    ``left`` is ignored when ``mirrored``; ``anchors``, ``tau_c``, ``lag`` when not
+    ``friction``."""
+    n_f, n_q = p.shape[0], p.shape[1]
+    gq = np.zeros((n_f, n_q, 3))
+    hq = np.zeros((n_f, n_q, 3, 3) if second else (0, 0, 3, 3))
+    e_normal, e_stick, e_slip = 0.0, 0.0, 0.0
+    for f in range(n_f):
+        for q in range(n_q):
+            wq = w[f, q]
+            d_right = p[f, q, 0] - right
+            sign = 1.0
+            d = d_right
+            if not mirrored:
+                d_left = left - p[f, q, 0]
+                if not d_right >= d_left:
+                    d, sign = d_left, -1.0
+            d = max(d, 0.0)
+            e_normal += wq * d * d
+            gq[f, q, 0] = wq * kn * d * sign
+            if second and d > 0:
+                hq[f, q, 0, 0] = wq * kn
+            if not (friction and lag[f, q] > 0):
+                continue
+            s1, s2 = p[f, q, 1] - anchors[f, q, 0], p[f, q, 2] - anchors[f, q, 1]
+            norm = np.sqrt(s1 * s1 + s2 * s2)
+            tc = tau_c[f, q]
+            if kt * norm <= tc:  # sticks
+                e_stick += wq * 0.5 * kt * norm**2
+                gq[f, q, 1] += wq * kt * s1
+                gq[f, q, 2] += wq * kt * s2
+                if second:
+                    hq[f, q, 1, 1] += wq * kt
+                    hq[f, q, 2, 2] += wq * kt
+            else:  # slips
+                e_slip += wq * (tc * norm - tc**2 / (2 * kt))
+                safe = max(norm, 1e-300)
+                n1, n2 = s1 / safe, s2 / safe
+                gq[f, q, 1] += wq * tc * n1
+                gq[f, q, 2] += wq * tc * n2
+                if second:
+                    c = wq * tc / safe
+                    hq[f, q, 1, 1] += c * (1.0 - n1 * n1)
+                    hq[f, q, 1, 2] += c * (-n1 * n2)
+                    hq[f, q, 2, 1] += c * (-n2 * n1)
+                    hq[f, q, 2, 2] += c * (1.0 - n2 * n2)
+    return 0.5 * kn * e_normal + e_stick + e_slip, gq, hq
+
+
+@numba.njit(cache=True)
+def _face_gradient(shape, faces, gq, n_nodes):
+    """The nodal gradient (N, 3) of per-point gradients gq (F, Q, 3)."""
+    out = np.zeros((n_nodes, 3))
+    for f in range(faces.shape[0]):
+        for a in range(faces.shape[1]):
+            node = faces[f, a]
+            for q in range(shape.shape[0]):
+                s = shape[q, a]
+                for i in range(3):
+                    out[node, i] += s * gq[f, q, i]
+    return out
+
+
+@numba.njit(cache=True)
+def _face_blocks(shape, touched, hq):
+    """Node blocks (T, n, n, 3, 3) of the faces ``touched``: sum_q N_a N_b hq[f, q]."""
+    n_q, n_a = shape.shape
+    out = np.zeros((touched.shape[0], n_a, n_a, 3, 3))
+    for t in range(touched.shape[0]):
+        f = touched[t]
+        for q in range(n_q):
+            h = hq[f, q]
+            for a in range(n_a):
+                for b in range(n_a):
+                    s = shape[q, a] * shape[q, b]
+                    for i in range(3):
+                        for j in range(3):
+                            out[t, a, b, i, j] += s * h[i, j]
+    return out

@@ -17,6 +17,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from functools import cached_property
 
+import numba
 import numpy as np
 
 from ..elements import triangle_rule, triangle_shape
@@ -33,6 +34,36 @@ def _skew(v: np.ndarray) -> np.ndarray:
     return s
 
 
+@numba.njit(cache=True)
+def _cross_rows(x, i, j, out):
+    """out = x_i x x_j."""
+    out[0] = x[i, 1] * x[j, 2] - x[i, 2] * x[j, 1]
+    out[1] = x[i, 2] * x[j, 0] - x[i, 0] * x[j, 2]
+    out[2] = x[i, 0] * x[j, 1] - x[i, 1] * x[j, 0]
+
+
+@numba.njit(cache=True)
+def _linear_volume_gradient(faces, x):
+    """x_b x x_c (F, 3) of each face (a, b, c), and dV/dx (N, 3): (1/6) x_b x x_c on node
+    a, cyclically. The sums run in the order of NumPy's ``np.cross`` and ``bincount``
+    over the faces' a, then b, then c nodes, so the gradient is the same to the bit as
+    a vectorised one: between rough plates the spring network's path, and the local
+    minimum it ends in, can turn on the last bit (docs/model.md)."""
+    n_f = faces.shape[0]
+    bc = np.empty((n_f, 3))
+    grad = np.zeros((x.shape[0], 3))
+    v = np.empty(3)
+    for corner in range(3):
+        for f in range(n_f):
+            a, b, c = faces[f, corner], faces[f, (corner + 1) % 3], faces[f, (corner + 2) % 3]
+            _cross_rows(x, b, c, v)
+            if corner == 0:
+                bc[f] = v
+            for i in range(3):
+                grad[a, i] += v[i] / 6.0
+    return bc, grad
+
+
 @dataclass(frozen=True, eq=False)
 class CavityVolume:
     """V(x) of a closed, oriented triangle surface ``faces`` (F, 3) on N nodes (mm^3)."""
@@ -45,11 +76,8 @@ class CavityVolume:
         return float(np.einsum("ij,ij->", a, np.cross(b, c)) / 6.0)
 
     def value_and_gradient(self, x: np.ndarray) -> tuple[float, np.ndarray]:
-        a, b, c = (x[self.faces[:, i]] for i in range(3))
-        bc, ca, ab = np.cross(b, c), np.cross(c, a), np.cross(a, b)
-        vol = float(np.einsum("ij,ij->", a, bc) / 6.0)
-        idx = self.faces.T.ravel()
-        grad = scatter_nodes(self.n_nodes, idx, np.concatenate([bc, ca, ab]) / 6.0)
+        bc, grad = _linear_volume_gradient(self.faces, np.ascontiguousarray(x, dtype=float))
+        vol = float(np.einsum("ij,ij->", x[self.faces[:, 0]], bc) / 6.0)
         return vol, grad
 
     def hessian(self, x: np.ndarray, definite: bool = False) -> BlockHessian:
@@ -84,6 +112,78 @@ class CavityVolume:
         return scatter_nodes(self.n_nodes, self.faces.T.ravel(), np.tile(share, (3, 1)))
 
 
+@numba.njit(cache=True)
+def _face_fields(m: np.ndarray, faces: np.ndarray, x: np.ndarray, f: int, u: np.ndarray) -> None:
+    """u[k, q] = sum_a m[k, q, a] x[faces[f, a]]: the position (k = 0) and its two
+    tangents (k = 1, 2) at each quadrature point q of face f."""
+    for k in range(3):
+        for q in range(m.shape[1]):
+            for i in range(3):
+                s = 0.0
+                for a in range(m.shape[2]):
+                    s += m[k, q, a] * x[faces[f, a], i]
+                u[k, q, i] = s
+
+
+@numba.njit(cache=True)
+def _cross(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
+    out[0] = a[1] * b[2] - a[2] * b[1]
+    out[1] = a[2] * b[0] - a[0] * b[2]
+    out[2] = a[0] * b[1] - a[1] * b[0]
+
+
+@numba.njit(cache=True)
+def _quadratic_volume(m, w, faces, x, grad):
+    """V = sum_f sum_q w_q x . (x_xi x x_eta); with ``grad`` (N, 3) given, dV/dx is added
+    to it: node a of face f gets w_q (M0a x_xi x x_eta + M1a x_eta x x + M2a x x x_xi)."""
+    n_q, n_a = m.shape[1], m.shape[2]
+    u = np.empty((3, n_q, 3))
+    c12, c20, c01 = np.empty(3), np.empty(3), np.empty(3)
+    vol = 0.0
+    for f in range(faces.shape[0]):
+        _face_fields(m, faces, x, f, u)
+        for q in range(n_q):
+            _cross(u[1, q], u[2, q], c12)
+            vol += w[q] * (u[0, q, 0] * c12[0] + u[0, q, 1] * c12[1] + u[0, q, 2] * c12[2])
+            if grad is not None:
+                _cross(u[2, q], u[0, q], c20)
+                _cross(u[0, q], u[1, q], c01)
+                for a in range(n_a):
+                    node = faces[f, a]
+                    for i in range(3):
+                        grad[node, i] += w[q] * (
+                            m[0, q, a] * c12[i] + m[1, q, a] * c20[i] + m[2, q, a] * c01[i]
+                        )
+    return vol
+
+
+@numba.njit(cache=True)
+def _quadratic_volume_hessian(m, w, faces, x):
+    """The (F, n, n, 3, 3) node blocks of d2V/dx2 (:meth:`QuadraticCavityVolume.hessian`):
+    each block is the cross-product matrix [c] of c = sum_q w_q (-(M0a M1b - M1a M0b) x_eta
+    + (M0a M2b - M2a M0b) x_xi - (M1a M2b - M2a M1b) x)."""
+    n_f, n_q, n_a = faces.shape[0], m.shape[1], m.shape[2]
+    u = np.empty((3, n_q, 3))
+    out = np.zeros((n_f, n_a, n_a, 3, 3))
+    c = np.empty(3)
+    for f in range(n_f):
+        _face_fields(m, faces, x, f, u)
+        for a in range(n_a):
+            for b in range(n_a):
+                c[:] = 0.0
+                for q in range(n_q):
+                    p01 = w[q] * (m[0, q, a] * m[1, q, b] - m[1, q, a] * m[0, q, b])
+                    p02 = w[q] * (m[0, q, a] * m[2, q, b] - m[2, q, a] * m[0, q, b])
+                    p12 = w[q] * (m[1, q, a] * m[2, q, b] - m[2, q, a] * m[1, q, b])
+                    for i in range(3):
+                        c[i] += -p01 * u[2, q, i] + p02 * u[1, q, i] - p12 * u[0, q, i]
+                blk = out[f, a, b]
+                blk[0, 1], blk[0, 2] = -c[2], c[1]
+                blk[1, 0], blk[1, 2] = c[2], -c[0]
+                blk[2, 0], blk[2, 1] = -c[1], c[0]
+    return out
+
+
 @dataclass(frozen=True, eq=False)
 class QuadraticCavityVolume:
     """V(x) of an oriented surface of 6-node (curved) triangles (F, 6), in mm^3.
@@ -105,40 +205,18 @@ class QuadraticCavityVolume:
         object.__setattr__(self, "_m", np.stack([n, dn[..., 0], dn[..., 1]]))  # (3, Q, 6)
         object.__setattr__(self, "_w", w / 3.0)
 
-    def _fields(self, x):
-        u = np.einsum("kqa,fai->kfqi", self._m, x[self.faces])  # u0 = x, u1 = x_xi, u2 = x_eta
-        return u[0], u[1], u[2]
-
     def value(self, x: np.ndarray) -> float:
-        u0, u1, u2 = self._fields(x)
-        return float(np.einsum("q,fqi,fqi->", self._w, u0, np.cross(u1, u2)))
+        return float(_quadratic_volume(self._m, self._w, self.faces, x, None))
 
     def value_and_gradient(self, x: np.ndarray) -> tuple[float, np.ndarray]:
-        u0, u1, u2 = self._fields(x)
-        c12, c20, c01 = np.cross(u1, u2), np.cross(u2, u0), np.cross(u0, u1)
-        vol = float(np.einsum("q,fqi,fqi->", self._w, u0, c12))
-        m0, m1, m2 = self._m
-        g = np.einsum("q,qa,fqi->fai", self._w, m0, c12)
-        g += np.einsum("q,qa,fqi->fai", self._w, m1, c20)
-        g += np.einsum("q,qa,fqi->fai", self._w, m2, c01)
-        return vol, scatter_nodes(self.n_nodes, self.faces.ravel(), g.reshape(-1, 3))
+        grad = np.zeros((self.n_nodes, 3))
+        vol = _quadratic_volume(self._m, self._w, self.faces, x, grad)
+        return float(vol), grad
 
     def hessian(self, x: np.ndarray, definite: bool = False) -> BlockHessian:
         """Blocks (a, b) = sum_q w [ (M0a M1b - M1a M0b)(-[x_eta]) + (M0a M2b - M2a M0b)[x_xi]
         + (M1a M2b - M2a M1b)(-[x]) ], [v] the cross-product matrix."""
-        u0, u1, u2 = self._fields(x)
-        m0, m1, m2 = self._m
-
-        def pair(p, q):
-            return np.einsum("q,qa,qb->qab", self._w, p, q) - np.einsum(
-                "q,qa,qb->qab", self._w, q, p
-            )
-
-        blocks = (
-            np.einsum("qab,fqij->fabij", pair(m0, m1), -_skew(u2))
-            + np.einsum("qab,fqij->fabij", pair(m0, m2), _skew(u1))
-            + np.einsum("qab,fqij->fabij", pair(m1, m2), -_skew(u0))
-        )
+        blocks = _quadratic_volume_hessian(self._m, self._w, self.faces, x)
         rows, cols = self._pattern
         return BlockHessian(self.n_nodes, rows, cols, blocks.reshape(-1, 3, 3),
                             fixed_pattern=True)  # fmt: skip
