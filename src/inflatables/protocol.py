@@ -616,27 +616,20 @@ class Compressions:
     def results(self) -> list[Sweep]:
         """The sweeps of every submitted state, in order (waits that see Ctrl-C and
         SIGTERM, :mod:`inflatables.interrupts`)."""
-        sweeps: dict[int, Sweep] = {}
         if not self.parallel:
-            for i, p, x in self.tasks:
-                sweeps[i] = compress(self.exp, p, x)
+            sweeps = []
+            for _, p, x in self.tasks:
+                sweeps.append(compress(self.exp, p, x))
                 self.tick(len(self.exp.closures))
-            return [sweeps[i] for i in range(len(self.tasks))]
-        while len(sweeps) < len(self.tasks):
-            with self.lock:
-                ready = [i for i, r in self.pending.items() if i not in sweeps and r.ready()]
-                oldest = min((i for i in self.pending if i not in sweeps), default=None)
-            if not ready and oldest is not None:  # wait on one (sees Ctrl-C, SIGTERM)
-                ready = [oldest]
-            if not ready:
+            return sweeps
+        sweeps = []
+        for i in range(len(self.tasks)):
+            while i not in self.pending:  # not handed out yet: a worker frees up for it
                 interrupts.check()
                 time.sleep(interrupts.POLL)
-                continue
-            for i in ready:
-                j, sweep = interrupts.wait(self.pending[i])
-                sweeps[j] = sweep
-                self.tick(len(self.exp.closures))
-        return [sweeps[i] for i in range(len(self.tasks))]
+            sweeps.append(interrupts.wait(self.pending[i])[1])
+            self.tick(len(self.exp.closures))
+        return sweeps
 
 
 # -- 4. fit and record ------------------------------------------------------------------------

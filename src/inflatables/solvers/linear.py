@@ -131,8 +131,7 @@ class _Layout:
         where[order] = np.arange(len(order))
         self.lower[lower] = where
         self.diagonal = np.flatnonzero(self.rows == self.cols)
-        self._fixed: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
-        self._fixed_in_place: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._fixed: tuple[np.ndarray, bool, np.ndarray, np.ndarray] | None = None
 
     def slots(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray | None:
         """Block slots of the pairs (rows, cols), or None if one is outside the pattern."""
@@ -153,26 +152,24 @@ class _Layout:
             index[upper] = self.lower[mirror][:, [0, 3, 6, 1, 4, 7, 2, 5, 8]]
         return index.ravel()
 
-    def held(self, fixed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The value positions kept when the DOFs ``fixed`` are held (those outside a held
-        DOF's row and column, and every diagonal), and the held diagonals among them as
-        positions in the kept values (cached for the last mask)."""
-        if self._fixed is None or not np.array_equal(self._fixed[0], fixed):
-            held = fixed[self.rows] | fixed[self.cols]
-            keep = np.flatnonzero(~held | (self.rows == self.cols))
-            diag = np.flatnonzero(held[keep])
-            self._fixed = (fixed.copy(), keep, diag)
-        return self._fixed[1], self._fixed[2]
+    def held(self, fixed: np.ndarray, drop: bool) -> tuple[np.ndarray, np.ndarray]:
+        """Where the DOFs ``fixed`` go (cached for the last mask and ``drop``).
 
-    def held_in_place(self, fixed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The value positions in a held DOF's row or column, and the diagonal ones among
-        them (the held DOFs kept in the pattern as identity rows; cached for the last
-        mask)."""
-        if self._fixed_in_place is None or not np.array_equal(self._fixed_in_place[0], fixed):
-            zero = np.flatnonzero(fixed[self.rows] | fixed[self.cols])
-            diag = self.diagonal[fixed[self.rows[self.diagonal]]]
-            self._fixed_in_place = (fixed.copy(), zero, diag)
-        return self._fixed_in_place[1], self._fixed_in_place[2]
+        ``drop``: the value positions kept (those outside a held DOF's row and column, and
+        every diagonal) and the held diagonals as positions in the kept values. Otherwise
+        the positions in a held DOF's row or column (to zero) and its diagonals."""
+        if self._fixed is None or self._fixed[1] != drop or not np.array_equal(
+            self._fixed[0], fixed
+        ):  # fmt: skip
+            held = fixed[self.rows] | fixed[self.cols]
+            if drop:
+                first = np.flatnonzero(~held | (self.rows == self.cols))
+                diag = np.flatnonzero(held[first])
+            else:
+                first = np.flatnonzero(held)
+                diag = self.diagonal[fixed[self.rows[self.diagonal]]]
+            self._fixed = (fixed.copy(), drop, first, diag)
+        return self._fixed[2], self._fixed[3]
 
 
 class Cholesky:
@@ -262,11 +259,11 @@ class Cholesky:
         vals[lay.diagonal] += mu
         keep = None
         if fixed is not None and self.drop_held:
-            keep, diag = lay.held(fixed)
+            keep, diag = lay.held(fixed, drop=True)
             vals = vals[keep]
             vals[diag] = scale
         elif fixed is not None:
-            zero, diag = lay.held_in_place(fixed)
+            zero, diag = lay.held(fixed, drop=False)
             vals[zero] = 0.0
             vals[diag] = scale
         self._numeric(vals, keep)

@@ -187,8 +187,7 @@ class FlatPlates:
         its Hessian hq (F, Q, 3, 3) with respect to the point's position."""
         friction = self.mu > 0 and self.anchors is not None
         if friction:
-            anchors, tau_c = self._history()[0], self._slip_limit()
-            lag = self._history()[1]
+            (anchors, lag), tau_c = self._history(), self._slip_limit()
         else:
             anchors, tau_c, lag = np.zeros((0, 0, 2)), np.zeros((0, 0)), np.zeros((0, 0))
         left = self.left

@@ -35,11 +35,11 @@ def _skew(v: np.ndarray) -> np.ndarray:
 
 
 @numba.njit(cache=True)
-def _cross_rows(x, i, j, out):
-    """out = x_i x x_j."""
-    out[0] = x[i, 1] * x[j, 2] - x[i, 2] * x[j, 1]
-    out[1] = x[i, 2] * x[j, 0] - x[i, 0] * x[j, 2]
-    out[2] = x[i, 0] * x[j, 1] - x[i, 1] * x[j, 0]
+def _cross(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
+    """out = a x b."""
+    out[0] = a[1] * b[2] - a[2] * b[1]
+    out[1] = a[2] * b[0] - a[0] * b[2]
+    out[2] = a[0] * b[1] - a[1] * b[0]
 
 
 @numba.njit(cache=True)
@@ -56,7 +56,7 @@ def _linear_volume_gradient(faces, x):
     for corner in range(3):
         for f in range(n_f):
             a, b, c = faces[f, corner], faces[f, (corner + 1) % 3], faces[f, (corner + 2) % 3]
-            _cross_rows(x, b, c, v)
+            _cross(x[b], x[c], v)
             if corner == 0:
                 bc[f] = v
             for i in range(3):
@@ -126,13 +126,6 @@ def _face_fields(m: np.ndarray, faces: np.ndarray, x: np.ndarray, f: int, u: np.
 
 
 @numba.njit(cache=True)
-def _cross(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
-    out[0] = a[1] * b[2] - a[2] * b[1]
-    out[1] = a[2] * b[0] - a[0] * b[2]
-    out[2] = a[0] * b[1] - a[1] * b[0]
-
-
-@numba.njit(cache=True)
 def _quadratic_volume(m, w, faces, x, grad):
     """V = sum_f sum_q w_q x . (x_xi x x_eta); with ``grad`` (N, 3) given, dV/dx is added
     to it: node a of face f gets w_q (M0a x_xi x x_eta + M1a x_eta x x + M2a x x x_xi)."""
@@ -158,10 +151,24 @@ def _quadratic_volume(m, w, faces, x, grad):
 
 
 @numba.njit(cache=True)
-def _quadratic_volume_hessian(m, w, faces, x):
+def _shape_pairs(m, w):
+    """P[k, q, a, b] (3, Q, n, n) = w_q (Mi_a Mj_b - Mj_a Mi_b) for (i, j) = (0, 1), (0, 2),
+    (1, 2): the face-independent factors of the curved cavity volume's Hessian."""
+    n_q, n_a = m.shape[1], m.shape[2]
+    out = np.empty((3, n_q, n_a, n_a))
+    for k, (i, j) in enumerate(((0, 1), (0, 2), (1, 2))):
+        for q in range(n_q):
+            for a in range(n_a):
+                for b in range(n_a):
+                    out[k, q, a, b] = w[q] * (m[i, q, a] * m[j, q, b] - m[j, q, a] * m[i, q, b])
+    return out
+
+
+@numba.njit(cache=True)
+def _quadratic_volume_hessian(m, pairs, faces, x):
     """The (F, n, n, 3, 3) node blocks of d2V/dx2 (:meth:`QuadraticCavityVolume.hessian`):
-    each block is the cross-product matrix [c] of c = sum_q w_q (-(M0a M1b - M1a M0b) x_eta
-    + (M0a M2b - M2a M0b) x_xi - (M1a M2b - M2a M1b) x)."""
+    each block is the cross-product matrix [c] of c = sum_q (-P01 x_eta + P02 x_xi - P12 x),
+    ``pairs`` the P of :func:`_shape_pairs`."""
     n_f, n_q, n_a = faces.shape[0], m.shape[1], m.shape[2]
     u = np.empty((3, n_q, 3))
     out = np.zeros((n_f, n_a, n_a, 3, 3))
@@ -172,9 +179,7 @@ def _quadratic_volume_hessian(m, w, faces, x):
             for b in range(n_a):
                 c[:] = 0.0
                 for q in range(n_q):
-                    p01 = w[q] * (m[0, q, a] * m[1, q, b] - m[1, q, a] * m[0, q, b])
-                    p02 = w[q] * (m[0, q, a] * m[2, q, b] - m[2, q, a] * m[0, q, b])
-                    p12 = w[q] * (m[1, q, a] * m[2, q, b] - m[2, q, a] * m[1, q, b])
+                    p01, p02, p12 = pairs[0, q, a, b], pairs[1, q, a, b], pairs[2, q, a, b]
                     for i in range(3):
                         c[i] += -p01 * u[2, q, i] + p02 * u[1, q, i] - p12 * u[0, q, i]
                 blk = out[f, a, b]
@@ -198,12 +203,14 @@ class QuadraticCavityVolume:
     faces: np.ndarray
     _m: np.ndarray = field(init=False, repr=False)  # (3, Q, 6) N, dN/dxi, dN/deta
     _w: np.ndarray = field(init=False, repr=False)  # (Q,) weights / 3
+    _products: np.ndarray = field(init=False, repr=False)  # (3, Q, 6, 6) :func:`_shape_pairs`
 
     def __post_init__(self) -> None:
         pts, w = triangle_rule(4)
         n, dn = triangle_shape(pts, 6)
         object.__setattr__(self, "_m", np.stack([n, dn[..., 0], dn[..., 1]]))  # (3, Q, 6)
         object.__setattr__(self, "_w", w / 3.0)
+        object.__setattr__(self, "_products", _shape_pairs(self._m, self._w))
 
     def value(self, x: np.ndarray) -> float:
         return float(_quadratic_volume(self._m, self._w, self.faces, x, None))
@@ -216,7 +223,7 @@ class QuadraticCavityVolume:
     def hessian(self, x: np.ndarray, definite: bool = False) -> BlockHessian:
         """Blocks (a, b) = sum_q w [ (M0a M1b - M1a M0b)(-[x_eta]) + (M0a M2b - M2a M0b)[x_xi]
         + (M1a M2b - M2a M1b)(-[x]) ], [v] the cross-product matrix."""
-        blocks = _quadratic_volume_hessian(self._m, self._w, self.faces, x)
+        blocks = _quadratic_volume_hessian(self._m, self._products, self.faces, x)
         rows, cols = self._pattern
         return BlockHessian(self.n_nodes, rows, cols, blocks.reshape(-1, 3, 3),
                             fixed_pattern=True)  # fmt: skip
