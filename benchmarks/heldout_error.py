@@ -9,7 +9,9 @@ printed figure is its RMS error per quantity (k0/t relative), with the fraction 
 designs within 2 predicted standard deviations.
 
     inflatables sweep --particle I --n 64 --seed 7 --out HELD
-    .venv/bin/python benchmarks/heldout_error.py HELD ATLAS [ATLAS ...]
+    .venv/bin/python benchmarks/heldout_error.py HELD ATLAS [ATLAS ...] [--also HELD2 ...]
+
+``--also`` pools the designs of more held-out sweeps (other seeds) with HELD's.
 """
 
 from __future__ import annotations
@@ -37,35 +39,57 @@ def _table(path: Path) -> dict[str, list]:
     return out
 
 
+def held_out(folders: list[Path]) -> dict:
+    """The designs with results of held-out sweeps, pooled: ratios (n, d) and values."""
+    parts = []
+    for folder in folders:
+        atlas, outcomes = _table(folder / "atlas.csv"), _table(folder / "outcomes.csv")
+        names = RATIOS["II" if "Ra_over_t" in atlas else "I"]
+        parts.append(design_quantities(atlas, outcomes, names))
+    if any(set(p["values"]) != set(parts[0]["values"]) for p in parts):
+        raise SystemExit("the held-out sweeps differ in their pressures or particle type")
+    return {"x": np.vstack([p["x"] for p in parts]),
+            "values": {q: np.concatenate([p["values"][q] for p in parts])
+                       for q in parts[0]["values"]}}  # fmt: skip
+
+
+def scores(surrogate: Surrogate, held: dict) -> dict[str, dict]:
+    """Per quantity (p_max aside), the surrogate's errors on the held-out designs that
+    hold it: RMS and largest (k0/t relative), the fraction within 2 predicted std."""
+    out = {}
+    for q in surrogate.quantities:
+        y = held["values"].get(q)
+        if q == "p_max" or y is None or not np.isfinite(y).any():
+            continue
+        ok = np.isfinite(y)
+        mean, std = surrogate.predict(q, held["x"][ok])
+        if q == "k0_over_t":
+            err, std = mean / y[ok] - 1.0, std / mean
+        else:
+            err = mean - y[ok]
+        out[q] = {"rms": float(np.sqrt(np.mean(err**2))), "max": float(np.abs(err).max()),
+                  "within_2_std": float(np.mean(np.abs(err) <= 2 * std)),
+                  "designs": int(ok.sum())}  # fmt: skip
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("heldout", type=Path, help="the held-out atlas folder (sweep output)")
     parser.add_argument("atlases", type=Path, nargs="+", help="atlas folders to compare")
+    parser.add_argument("--also", type=Path, nargs="+", default=[],
+                        help="more held-out atlas folders whose designs are pooled")  # fmt: skip
     args = parser.parse_args()
-    atlas, outcomes = _table(args.heldout / "atlas.csv"), _table(args.heldout / "outcomes.csv")
-    names = RATIOS["II" if "Ra_over_t" in atlas else "I"]
-    held = design_quantities(atlas, outcomes, names)
-    print(f"held-out atlas {args.heldout}: {len(held['x'])} designs with results; RMS error "
-          "(k0/t relative) [fraction within 2 std]")  # fmt: skip
+    held = held_out([args.heldout, *args.also])
+    print(f"held-out {', '.join(map(str, [args.heldout, *args.also]))}: {len(held['x'])} "
+          "designs with results; RMS error (k0/t relative) [fraction within 2 std]")  # fmt: skip
     for folder in args.atlases:
         s = Surrogate.load(folder / "surrogate.json")
         print(f"{str(folder):40s} trained on {len(s.x)} designs")
-        for q in s.quantities:
-            y = held["values"].get(q)
-            if q == "p_max" or y is None or not np.isfinite(y).any():
-                continue
-            ok = np.isfinite(y)
-            mean, std = s.predict(q, held["x"][ok])
-            if q == "k0_over_t":
-                err, std = mean / y[ok] - 1.0, std / mean
-            else:
-                err = mean - y[ok]
-            rms = float(np.sqrt(np.mean(err**2)))
-            inside = float(np.mean(np.abs(err) <= 2 * std))
-            print(f"   {q:22s} {rms:9.4f} [{inside:.2f}] max {np.abs(err).max():.4f} "
-                  f"n={ok.sum()}")
+        for q, e in scores(s, held).items():
+            print(f"   {q:22s} {e['rms']:9.4f} [{e['within_2_std']:.2f}] max {e['max']:.4f} "
+                  f"n={e['designs']}")
         print()
-
 
 if __name__ == "__main__":
     main()

@@ -123,6 +123,42 @@ def test_the_surrogate_learns_a_smooth_function_and_says_how_well(tmp_path):
         Surrogate.load(tmp_path / "bad.json")
 
 
+def test_a_kept_fit_gives_the_same_predictions_without_optimising(tmp_path, monkeypatch):
+    """fit_cached: the first call fits and keeps the hyperparameters and k-fold errors
+    under the data's fingerprint; the same data again reads them (the same predictions
+    to the bit, no optimiser run); other data, or a damaged file, is fitted anew."""
+    from inflatables.surrogate import Surrogate
+
+    space = DesignSpace("I")
+    x = space.scaled(space.unit_sample(24, seed=1))
+    values = {"k_over_k0@6.9": 1.0 + 0.05 * x[:, 0] - 0.01 * x[:, 1],
+              "k0_over_t": 0.02 * np.exp(0.3 * x[:, 1])}  # fmt: skip
+    u = space.scaled(space.unit_sample(32, seed=1))[24:]
+    first = Surrogate(space.bounds, x, values).fit_cached(tmp_path, folds=3)
+    assert len(list(tmp_path.glob("*.json"))) == 1
+    assert first.errors == Surrogate(space.bounds, x, values).fit().cross_validate(3)
+
+    def no_fit(self):
+        raise AssertionError("fitted again")
+
+    with monkeypatch.context() as m:
+        m.setattr(Surrogate, "fit", no_fit)
+        again = Surrogate(space.bounds, x.copy(), {q: v.copy() for q, v in values.items()}
+                          ).fit_cached(tmp_path, folds=3)  # fmt: skip
+        for q in values:
+            assert np.array_equal(again.predict(q, u)[0], first.predict(q, u)[0])
+            assert np.array_equal(again.predict(q, u)[1], first.predict(q, u)[1])
+        assert again.errors == first.errors
+        moved = dict(values, k0_over_t=values["k0_over_t"] * (1 + 1e-15))
+        assert Surrogate(space.bounds, x, moved).fingerprint() != first.fingerprint()
+        with pytest.raises(AssertionError, match="fitted again"):
+            Surrogate(space.bounds, x, moved).fit_cached(tmp_path)
+    (tmp_path / f"{first.fingerprint()}.json").write_text("{not json")
+    mended = Surrogate(space.bounds, x, values).fit_cached(tmp_path)
+    assert mended.thetas == first.thetas
+    assert json.loads((tmp_path / f"{first.fingerprint()}.json").read_text())["thetas"]
+
+
 def test_recipe_2_sees_the_pillar_as_a_fraction_of_its_room_and_k_ratios_in_logs(tmp_path):
     """Type II inputs: Ra/t becomes (Ra/t) / (R/t - 1), in (0, 1); k/k0 is regressed on
     its log (a positive mean, a std that scales with it). A format-1 file (recipe 1:
@@ -202,8 +238,20 @@ def test_an_adaptive_sweep_adds_designs_where_the_surrogate_is_unsure_and_resume
     assert [d["design"] for d in designs] == ["0", "1", "2", "3", "4", "5"]
     assert [float(designs[4][n]) for n in space.names] == pytest.approx(extra[0], rel=1e-9)
     capsys.readouterr()
+    fits = tmp_path / "atlas.cache" / "fits"  # two rounds' fits and the atlas's, the pool
+    assert len(list(fits.glob("*.json"))) == 3 and len(list(fits.glob("pool-*.npy"))) == 1
     again = argv[:-1] + [str(tmp_path / "again"), "--cache", str(tmp_path / "atlas.cache")]
-    assert main(again) == 0
+    from inflatables.surrogate import Surrogate
+
+    def no_fit(self):
+        raise AssertionError("a resumed sweep redid what its cache keeps")
+
+    with pytest.MonkeyPatch.context() as m:  # the rounds are re-derived from the kept fits
+        m.setattr(Surrogate, "fit", no_fit)
+        m.setattr(DesignSpace, "candidates", no_fit)
+        assert main(again) == 0
     assert "0 computed, 6 from the cache" in capsys.readouterr().out
+    assert (tmp_path / "again" / "cross_validation.csv").read_text() == (
+        out / "cross_validation.csv").read_text()  # fmt: skip
     assert json.loads((tmp_path / "again" / "sweep.json").read_text())["adaptive"][
         "designs"] == extra  # fmt: skip

@@ -22,13 +22,18 @@ predictive standard deviation is the surrogate's own error bar; :meth:`Surrogate
 validate` measures the real one (k-fold, per quantity). Saved as JSON with its training
 data, the fitted kernel's hyperparameters, the sweep's definition (material, protocol,
 bounds) and the package version; loading refits with the saved hyperparameters (no
-optimisation), which reproduces the predictions exactly.
+optimisation), which reproduces the predictions exactly. :meth:`Surrogate.fit_cached`
+keeps the fitted hyperparameters (and the k-fold errors) in a folder under a key of the
+training data, so that refitting the same data, as a resumed adaptive sweep does for each
+round it re-derives, reads them instead of optimising again, with the same predictions.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
+import os
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -42,6 +47,9 @@ from . import __version__
 RECIPE = 2
 #: Quantities regressed on their logarithm, by recipe (mean: the median, std relative).
 LOG_TARGETS = {1: ("k0_over_t",), 2: ("k0_over_t", "k_over_k0")}
+#: Bump when the regression changes (kernel, hyperparameter bounds, restarts, the
+#: k-fold split): it keys :meth:`Surrogate.fit_cached`'s files with the training data.
+FIT_VERSION = 1
 
 
 def _kernel(dim: int):
@@ -97,6 +105,8 @@ class Surrogate:
     info: dict = field(default_factory=dict)  # the sweep's definition, version, ...
     thetas: dict[str, list[float]] = field(default_factory=dict)
     recipe: int = RECIPE
+    #: k-fold errors (:meth:`cross_validate`'s) when :meth:`fit_cached` was asked for them
+    errors: dict = field(default_factory=dict, repr=False)
     _models: dict = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
@@ -159,6 +169,54 @@ class Surrogate:
             if model is not None:
                 self._models[q] = model
                 self.thetas[q] = model.kernel_.theta.tolist()
+        return self
+
+    def fingerprint(self) -> str:
+        """A key of everything a fit depends on: the training data (ratios and values, in
+        order), the bounds (in order), the recipe, :data:`FIT_VERSION` and scikit-learn's
+        version."""
+        import sklearn
+
+        digest = hashlib.sha256(json.dumps(
+            [FIT_VERSION, self.recipe, sklearn.__version__, list(self.bounds.items()),
+             list(self.values)]).encode())  # fmt: skip
+        digest.update(np.ascontiguousarray(self.x, dtype=float).tobytes())
+        for y in self.values.values():
+            digest.update(np.ascontiguousarray(y, dtype=float).tobytes())
+        return digest.hexdigest()[:24]
+
+    def fit_cached(self, folder: Path, folds: int | None = None) -> Surrogate:
+        """:meth:`fit`, or the hyperparameters a fit of the same data left in ``folder``
+        (``FINGERPRINT.json``, :meth:`fingerprint`): the same predictions to the bit,
+        without optimising. With ``folds`` the k-fold errors (:meth:`cross_validate`,
+        seed 0) are kept there too and set as :attr:`errors`. An unreadable file is
+        fitted again and replaced."""
+        path = Path(folder) / f"{self.fingerprint()}.json"
+        try:
+            stored = json.loads(path.read_text())
+            thetas = {q: [float(v) for v in t] for q, t in stored["thetas"].items()}
+            kept = stored.get("cross_validation", {})
+            if not (isinstance(kept, dict) and set(thetas) <= set(self.values)):
+                raise ValueError("another fit")
+        except (OSError, ValueError, KeyError, TypeError, AttributeError):
+            thetas, kept = None, {}
+        write = thetas is None
+        if thetas is None:
+            self.fit()
+        else:
+            self.thetas, self._models = thetas, {}
+        self.errors = {}
+        if folds:
+            if str(folds) not in kept:
+                kept, write = {**kept, str(folds): self.cross_validate(folds)}, True
+            self.errors = kept[str(folds)]
+        if write:
+            record = {"format": "inflatables-surrogate-fit-1", "thetas": self.thetas,
+                      "cross_validation": kept}  # fmt: skip
+            Path(folder).mkdir(parents=True, exist_ok=True)
+            tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+            tmp.write_text(json.dumps(record))
+            os.replace(tmp, path)
         return self
 
     def refitted(self, recipe: int = RECIPE) -> Surrogate:

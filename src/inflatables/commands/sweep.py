@@ -18,7 +18,9 @@ the reason) and DIR/sweep.json (what was swept, how, how long it took).
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
+import os
 import sys
 import time
 from collections import Counter
@@ -42,6 +44,9 @@ from .simulate import number
 
 USAGE = "%(prog)s --particle I|II [--n N] [--scheduler ADDRESS] [options] --out DIR"
 HELP = "fill or extend a design atlas: a sweep of particle designs on Dask"
+#: The subfolder of a sweep's cache that keeps its surrogate fits (Surrogate.fit_cached)
+#: and its adaptive candidate pool.
+FITS = "fits"
 
 
 def add_args(p: argparse.ArgumentParser) -> None:
@@ -97,22 +102,46 @@ def _sweep(args: argparse.Namespace) -> Sweep:
                  args.method)  # fmt: skip
 
 
-def _fitted(sweep: Sweep, points, results):
-    """The surrogate of the sweep's results so far."""
+def _fitted(sweep: Sweep, points, results, cache: Path):
+    """The surrogate of the sweep's results so far (its fit kept in ``cache``/fits, so a
+    resumed sweep re-derives its rounds without optimising again)."""
     from ..surrogate import Surrogate, design_quantities
 
     atlas, outcomes = atlas_rows(points, results), outcome_rows(points, results)
     if sum(o in ("ok", "limit") for o in outcomes["outcome"]) < 3:
         raise ValueError("fewer than 3 designs have results: too few to fit a surrogate")
     data = design_quantities(atlas, outcomes, sweep.space.names)
-    return Surrogate(sweep.space.bounds, data["x"], data["values"]).fit()
+    return Surrogate(sweep.space.bounds, data["x"], data["values"]).fit_cached(cache / FITS)
 
 
-def _extend(sweep: Sweep, points, results, pool, m: int) -> tuple[Sweep, dict]:
+def _pool(sweep: Sweep, cache: Path) -> np.ndarray:
+    """The adaptive sampling's candidates (:meth:`DesignSpace.candidates`), kept in
+    ``cache``/fits under a key of the space, the seed, the package version and the
+    results schema: the feasibility check of 1024 type II points takes about 2 min."""
+    space = sweep.space
+    key = hashlib.sha256(json.dumps([space.kind, list(space.bounds.items()), space.thickness,
+                                     sweep.seed + 1, __version__, RESULTS_SCHEMA]).encode())
+    path = cache / FITS / f"pool-{key.hexdigest()[:24]}.npy"
+    try:
+        pool = np.load(path)
+        if pool.ndim == 2 and pool.shape[1] == len(space.names):
+            return pool
+    except (OSError, ValueError):
+        pass  # not there, or damaged: made again
+    pool = space.candidates(seed=sweep.seed + 1)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    with open(tmp, "wb") as fh:
+        np.save(fh, pool)
+    os.replace(tmp, path)
+    return pool
+
+
+def _extend(sweep: Sweep, points, results, pool, m: int, cache: Path) -> tuple[Sweep, dict]:
     """The sweep with ``m`` more designs from ``pool`` (ratios, (c, d)) where the
     surrogate of its results so far is least sure (:func:`inflatables.adaptive.select`),
     and what was picked. A pool point already in the sweep is not picked again."""
-    surrogate = _fitted(sweep, points, results)
+    surrogate = _fitted(sweep, points, results, cache)
     taken = {tuple(r) for r in sweep.extra}
     free = pool[np.array([tuple(r) not in taken for r in pool])]
     idx, scores = select(surrogate, free, m)
@@ -153,9 +182,10 @@ def run(args: argparse.Namespace) -> int:
             if wanted <= 0 or args.cached_only:
                 break
             if pool is None:
-                pool = sweep.space.candidates(seed=sweep.seed + 1)
+                pool = _pool(sweep, cache)
             try:
-                sweep, picked = _extend(sweep, points, results, pool, min(wanted, args.batch))
+                sweep, picked = _extend(sweep, points, results, pool, min(wanted, args.batch),
+                                        cache)  # fmt: skip
             except ValueError as exc:  # too few designs with results to fit a surrogate
                 print(f"{prog}: error: --adaptive: {exc}", file=sys.stderr)
                 return EXIT_FAILED
@@ -202,8 +232,8 @@ def run(args: argparse.Namespace) -> int:
             from ..surrogate import Surrogate, design_quantities
 
             data = design_quantities(atlas, outcomes, sweep.space.names)
-            surrogate = Surrogate(sweep.space.bounds, data["x"], data["values"], info).fit()
-            errors = surrogate.cross_validate()
+            surrogate = Surrogate(sweep.space.bounds, data["x"], data["values"], info)
+            errors = surrogate.fit_cached(cache / FITS, folds=5).errors
 
         def write(tmp: Path) -> None:
             write_table(tmp / "atlas.csv", atlas)
