@@ -82,10 +82,17 @@ def test_a_tiny_sweep_on_a_local_cluster_equals_local_processes(tmp_path, capsys
     local = atlas_rows(points, results)
     assert [float(r["k_N_per_mm"]) for r in atlas] == pytest.approx(local["k_N_per_mm"],
                                                                     rel=1e-9)  # fmt: skip
-    # resumed: everything from the cache, nothing computed
+    # resumed: everything from the cache, nothing computed, no cluster started
     capsys.readouterr()
     again = argv[:-1] + [str(tmp_path / "again"), "--cache", str(tmp_path / "atlas.cache")]
-    assert main(again) == 0
+    import inflatables.sweep
+
+    def no_cluster(*args, **kwargs):
+        raise AssertionError("a cluster was started with nothing to compute")
+
+    with pytest.MonkeyPatch.context() as m:
+        m.setattr(inflatables.sweep, "dask_client", no_cluster)
+        assert main(again) == 0
     assert "0 computed, 2 from the cache" in capsys.readouterr().out
     assert main(["sweep", "--particle", "III", "--out", str(tmp_path / "x")]) == 2
     assert main(["sweep", "--particle", "I", "--bounds", "r_over_t=1", "--out",

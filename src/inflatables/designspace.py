@@ -12,6 +12,7 @@ asking for more. A point of the box that is not a particle (r/t > H/t / 2, Ra/t 
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -97,14 +98,14 @@ class DesignSpace:
         return low + np.asarray(unit) * (high - low)
 
     def particle(self, ratios: dict[str, float]) -> TypeI | TypeII:
-        """The particle of these ratios at the space's thickness (GeometryError if none)."""
-        t = self.thickness
-        if self.kind == "I":
-            return TypeI.from_ratios(r_over_t=ratios["r_over_t"], h_over_t=ratios["H_over_t"],
-                                     R_over_t=ratios["R_over_t"], thickness=t)  # fmt: skip
-        return TypeII.from_ratios(r_over_t=ratios["r_over_t"], Ra_over_t=ratios["Ra_over_t"],
-                                  R_over_t=ratios["R_over_t"], h_over_t=ratios["H_over_t"],
-                                  thickness=t)  # fmt: skip
+        """The particle of these ratios at the space's thickness (GeometryError if none).
+        Remembered (the particles are immutable): a type II geometry check costs 0.1-0.2 s,
+        and a sweep lists its designs again each adaptive round."""
+        made = _particle(self.kind, float(self.thickness),
+                         tuple(float(ratios[n]) for n in RATIOS[self.kind]))  # fmt: skip
+        if isinstance(made, str):
+            raise GeometryError(made)
+        return made
 
     def ratios(self, row) -> dict[str, float]:
         """The ratios of one row of ratio values (in the order of :attr:`names`)."""
@@ -128,6 +129,22 @@ class DesignSpace:
         rows = self.scaled(self.unit_sample(n, seed, "sobol"))
         keep = [self.point(0, self.ratios(r)).particle is not None for r in rows]
         return rows[np.asarray(keep, dtype=bool)]
+
+
+@functools.lru_cache(maxsize=8192)
+def _particle(kind: str, t: float, values: tuple[float, ...]) -> TypeI | TypeII | str:
+    """The particle of ratio ``values`` (in the order of ``RATIOS[kind]``) at thickness
+    ``t`` (mm), or the geometry's reason it is none."""
+    ratios = dict(zip(RATIOS[kind], values, strict=True))
+    try:
+        if kind == "I":
+            return TypeI.from_ratios(r_over_t=ratios["r_over_t"], h_over_t=ratios["H_over_t"],
+                                     R_over_t=ratios["R_over_t"], thickness=t)  # fmt: skip
+        return TypeII.from_ratios(r_over_t=ratios["r_over_t"], Ra_over_t=ratios["Ra_over_t"],
+                                  R_over_t=ratios["R_over_t"], h_over_t=ratios["H_over_t"],
+                                  thickness=t)  # fmt: skip
+    except GeometryError as exc:
+        return str(exc)
 
 
 def parse_bounds(text: str) -> dict[str, tuple[float, float]]:

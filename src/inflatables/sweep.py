@@ -33,7 +33,7 @@ import numpy as np
 
 from .contracts import ParticleModel
 from .designspace import DesignPoint, DesignSpace
-from .study import Case, cached_results, run_case, run_study
+from .study import Case, cached_results, in_cache, run_case, run_study
 from .units import psi_to_kpa
 
 #: Default sweep pressures: 0 to 1 psi in 0.25 psi steps (the type I experiments' range,
@@ -124,7 +124,8 @@ def run_sweep(
     """The sweep's design points and their results (None for infeasible points), from
     ``cache`` where present, the rest computed on Dask (``local``: on a local process
     pool instead, for comparisons; the results are the same; ``cached_only``: not
-    computed, but recorded as pending)."""
+    computed, but recorded as pending). Where every design is cached no cluster is
+    started (a resumed adaptive sweep lists its designs again each round)."""
     points = sweep.points()
     cases = sweep.cases(points)
     feasible = [c for c in cases if c is not None]
@@ -134,6 +135,8 @@ def run_sweep(
         pending = {"pending": "not computed yet: not in the cache"}
         results = [r if r is not None else dict(pending)
                    for r in cached_results(feasible, cache)]  # fmt: skip
+    elif all(in_cache(feasible, cache)):  # nothing to compute: no cluster or pool started
+        results = run_study(feasible, cache, progress=progress, task=task)
     elif local:
         from concurrent.futures import ProcessPoolExecutor
 
