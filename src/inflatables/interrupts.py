@@ -127,3 +127,10 @@ def stop_workers(executor: cf.ProcessPoolExecutor) -> None:
             if process.is_alive():
                 process.kill()
                 process.join(10)
+    # The pool's own thread settles the futures (cancelled, or failed with the pool
+    # broken) once it sees the workers gone: wait for it, so that none is left pending
+    # when this returns (a loaded CI run found a queued future not yet settled).
+    manager = getattr(executor, "_executor_manager_thread", None)
+    if manager is not None:
+        with contextlib.suppress(Exception):
+            manager.join(10)
