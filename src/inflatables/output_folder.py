@@ -323,6 +323,24 @@ def reserve(out: str | Path) -> Reservation:
     return Reservation(check_output_folder(out)).acquire()
 
 
+def write_atomically(path: str | Path, data: str | bytes) -> Path:
+    """Write ``data`` to ``path`` whole or not at all: into a temporary file beside it
+    (named for this process), then renamed over it; the temporary file is removed if the
+    write fails."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        if isinstance(data, bytes):
+            tmp.write_bytes(data)
+        else:
+            tmp.write_text(data)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return path
+
+
 def write_marker(folder: Path, inputs: dict) -> None:
     """``inputs.json``: the inputs, the provenance, the files written beside it (the
     manifest a later run replaces), and the mark of a folder we wrote. Write it last."""

@@ -34,6 +34,7 @@ import numpy as np
 from . import __version__, interrupts
 from .contracts import ParticleModel
 from .geometry import TypeI, TypeII
+from .output_folder import write_atomically
 from .protocol import PressureLimitError
 from .solvers import SolverOptions
 
@@ -147,9 +148,7 @@ def _store(path: Path, result: dict) -> dict:
     """Write ``result`` atomically; return it as it reads back (tuples become lists), so
     fresh and cached results are the same data."""
     text = json.dumps(result, default=_plain)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+    write_atomically(path, text)
     return json.loads(text)
 
 

@@ -33,7 +33,6 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import os
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -42,6 +41,7 @@ import numpy as np
 from sklearn.exceptions import ConvergenceWarning
 
 from . import __version__
+from .output_folder import write_atomically
 
 #: The surrogate recipe new fits use (module doc); format-1 files were fitted with 1.
 RECIPE = 2
@@ -214,9 +214,7 @@ class Surrogate:
             record = {"format": "inflatables-surrogate-fit-1", "thetas": self.thetas,
                       "cross_validation": kept}  # fmt: skip
             Path(folder).mkdir(parents=True, exist_ok=True)
-            tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-            tmp.write_text(json.dumps(record))
-            os.replace(tmp, path)
+            write_atomically(path, json.dumps(record))
         return self
 
     def refitted(self, recipe: int = RECIPE) -> Surrogate:
@@ -289,10 +287,7 @@ class Surrogate:
             "thetas": self.thetas,
             "info": self.info,
         }
-        path = Path(path)
-        tmp = path.with_name(f".{path.name}.tmp")
-        tmp.write_text(json.dumps(data, indent=1))
-        tmp.replace(path)
+        write_atomically(path, json.dumps(data, indent=1))
 
     @classmethod
     def load(cls, path: Path) -> Surrogate:

@@ -19,8 +19,8 @@ from __future__ import annotations
 
 import argparse
 import hashlib
+import io
 import json
-import os
 import sys
 import time
 from collections import Counter
@@ -34,7 +34,13 @@ from ..adaptive import AIMS, select
 from ..designspace import DEFAULT_BOUNDS, METHODS, DesignSpace, parse_bounds
 from ..io import write_table
 from ..models.continuum import ContinuumModel
-from ..output_folder import OutputError, OutputWriteError, check_cache_folder, reserve
+from ..output_folder import (
+    OutputError,
+    OutputWriteError,
+    check_cache_folder,
+    reserve,
+    write_atomically,
+)
 from ..simulation import pressures_mpa
 from ..study import RESULTS_SCHEMA
 from ..sweep import DEFAULT_PRESSURES_KPA, Sweep, atlas_rows, outcome_rows, run_sweep
@@ -130,10 +136,9 @@ def _pool(sweep: Sweep, cache: Path) -> np.ndarray:
         pass  # not there, or damaged: made again
     pool = space.candidates(seed=sweep.seed + 1)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    with open(tmp, "wb") as fh:
-        np.save(fh, pool)
-    os.replace(tmp, path)
+    data = io.BytesIO()
+    np.save(data, pool)
+    write_atomically(path, data.getvalue())
     return pool
 
 
