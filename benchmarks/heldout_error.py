@@ -12,6 +12,9 @@ designs within 2 predicted standard deviations.
     .venv/bin/python benchmarks/heldout_error.py HELD ATLAS [ATLAS ...] [--also HELD2 ...]
 
 ``--also`` pools the designs of more held-out sweeps (other seeds) with HELD's.
+``--by-margin`` splits each pressure's error between the designs that hold the next sweep
+pressure too and those for which it is the last pressure held (within one step of their
+ballooning limit, where k/k0 and R/R0 change fastest).
 """
 
 from __future__ import annotations
@@ -57,6 +60,7 @@ def scores(surrogate: Surrogate, held: dict) -> dict[str, dict]:
     """Per quantity (p_max aside), the surrogate's errors on the held-out designs that
     hold it: RMS and largest (k0/t relative), the fraction within 2 predicted std."""
     out = {}
+    top = max(float(q.split("@")[1]) for q in surrogate.quantities if "@" in q)
     for q in surrogate.quantities:
         y = held["values"].get(q)
         if q == "p_max" or y is None or not np.isfinite(y).any():
@@ -70,6 +74,11 @@ def scores(surrogate: Surrogate, held: dict) -> dict[str, dict]:
         out[q] = {"rms": float(np.sqrt(np.mean(err**2))), "max": float(np.abs(err).max()),
                   "within_2_std": float(np.mean(np.abs(err) <= 2 * std)),
                   "designs": int(ok.sum())}  # fmt: skip
+        if "@" in q and float(q.split("@")[1]) < top:  # split: holding the next pressure?
+            beyond = held["values"]["p_max"][ok] > float(q.split("@")[1]) * (1 + 1e-9)
+            for name, part in (("margin", beyond), ("last", ~beyond)):
+                out[q][name] = (float(np.sqrt(np.mean(err[part] ** 2))) if part.any()
+                                else float("nan"), int(part.sum()))  # fmt: skip
     return out
 
 
@@ -79,6 +88,9 @@ def main() -> None:
     parser.add_argument("atlases", type=Path, nargs="+", help="atlas folders to compare")
     parser.add_argument("--also", type=Path, nargs="+", default=[],
                         help="more held-out atlas folders whose designs are pooled")  # fmt: skip
+    parser.add_argument("--by-margin", action="store_true",
+                        help="split each pressure's error: designs that hold the next sweep "
+                             "pressure, and those at the last pressure they hold")  # fmt: skip
     args = parser.parse_args()
     held = held_out([args.heldout, *args.also])
     print(f"held-out {', '.join(map(str, [args.heldout, *args.also]))}: {len(held['x'])} "
@@ -87,8 +99,12 @@ def main() -> None:
         s = Surrogate.load(folder / "surrogate.json")
         print(f"{str(folder):40s} trained on {len(s.x)} designs")
         for q, e in scores(s, held).items():
-            print(f"   {q:22s} {e['rms']:9.4f} [{e['within_2_std']:.2f}] max {e['max']:.4f} "
-                  f"n={e['designs']}")
+            line = (f"   {q:22s} {e['rms']:9.4f} [{e['within_2_std']:.2f}] max {e['max']:.4f} "
+                    f"n={e['designs']}")  # fmt: skip
+            if args.by_margin and "margin" in e:
+                (rm, nm), (rl, nl) = e["margin"], e["last"]
+                line += f"   holding the next: {rm:.4f} (n={nm}), at the last: {rl:.4f} (n={nl})"
+            print(line)
         print()
 
 if __name__ == "__main__":

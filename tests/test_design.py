@@ -148,6 +148,7 @@ def test_fabrication_and_fixes_that_leave_no_wall_are_refused_with_the_ranges():
 
 def test_a_verified_design_joins_the_training_data():
     s = _known_surrogate()
+    s.near_limit = {f"R_over_R0@{0.5 * PSI:g}": 0.01}
     table = {"pressure_kPa": [0.0, 0.25 * PSI, 0.5 * PSI, 0.75 * PSI, PSI],
              "k_N_per_mm": [0.2, 0.21, 0.22, 0.23, 0.24],
              "radius_mm": [10.0, 10.1, 10.2, 10.3, 10.4]}  # fmt: skip
@@ -158,6 +159,7 @@ def test_a_verified_design_joins_the_training_data():
     assert more.values[f"k_over_k0@{PSI:g}"][-1] == pytest.approx(1.2)
     assert more.values[f"R_over_R0@{0.5 * PSI:g}"][-1] == pytest.approx(1.02)
     assert more.values["p_max"][-1] == pytest.approx(PSI)
+    assert more.near_limit == s.near_limit  # the calibration stays with the fit
 
 
 def test_the_scaled_protocol_makes_the_atlas_scale_free():

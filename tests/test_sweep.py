@@ -262,3 +262,62 @@ def test_an_adaptive_sweep_adds_designs_where_the_surrogate_is_unsure_and_resume
         out / "cross_validation.csv").read_text()  # fmt: skip
     assert json.loads((tmp_path / "again" / "sweep.json").read_text())["adaptive"][
         "designs"] == extra  # fmt: skip
+
+
+def _ballooning_surrogate(n: int = 120):
+    """A type I surrogate of sweep pressures 1-4 kPa whose designs hold up to a limit
+    p_lim = 1.5 + 3 u0 (u: the unit cube), smooth quantities plus a scatter of std 0.05
+    at each design's last pressure (where a real particle changes fastest)."""
+    from inflatables.surrogate import Surrogate
+
+    space = DesignSpace("I")
+    unit = space.unit_sample(n, seed=3)
+    x = space.scaled(unit)
+    limit = 1.5 + 3.0 * unit[:, 0]
+    pressures = [1.0, 2.0, 3.0, 4.0]
+    p_max = np.array([max([p for p in pressures if p <= v], default=0.0) for v in limit])
+    rng = np.random.default_rng(5)
+    values = {"k0_over_t": 0.02 + 0.01 * unit[:, 1], "p_max": p_max}
+    for p in pressures:
+        last = p_max == p
+        y = 1.0 + 0.1 * p * unit[:, 1] + np.where(last, 0.05 * rng.standard_normal(n), 0.0)
+        values[f"R_over_R0@{p:g}"] = np.where(p_max >= p, y, np.nan)
+    return Surrogate(space.bounds, x, values, {"material": "test"}), space
+
+
+def test_near_their_limit_designs_get_the_error_bar_they_need(tmp_path, monkeypatch):
+    """calibrate_near_limit measures the extra scatter at a design's last pressure from
+    out-of-fold residuals (here 0.05 by construction), and predict adds it to designs
+    likely at their last pressure only (the mean unchanged, the top pressure untouched);
+    the calibration is saved with the surrogate and kept by fit_cached."""
+    from inflatables.surrogate import Surrogate
+
+    s, space = _ballooning_surrogate()
+    s.fit()
+    near = space.scaled(np.array([[0.2, 0.5, 0.5]]))  # p_lim 2.1: 2 kPa is its last
+    far = space.scaled(np.array([[0.95, 0.5, 0.5]]))  # p_lim 4.35: holds every pressure
+    before = {q: (s.predict(q, near), s.predict(q, far)) for q in ("R_over_R0@2",
+                                                                   "R_over_R0@4")}
+    extra = s.calibrate_near_limit()
+    assert 0.025 < extra["R_over_R0@2"] < 0.1 and "R_over_R0@4" not in extra
+    assert s.last_probability(2.0, near)[0] > 0.5 and s.last_probability(2.0, far)[0] < 0.05
+    m_near, sd_near = s.predict("R_over_R0@2", near)
+    m_far, sd_far = s.predict("R_over_R0@2", far)
+    assert np.array_equal(m_near, before["R_over_R0@2"][0][0])
+    assert np.array_equal(m_far, before["R_over_R0@2"][1][0])
+    assert sd_near[0] > 1.3 * before["R_over_R0@2"][0][1][0]
+    assert sd_near[0] ** 2 == pytest.approx(before["R_over_R0@2"][0][1][0] ** 2
+                                            + s.last_probability(2.0, near)[0]
+                                            * extra["R_over_R0@2"] ** 2)  # fmt: skip
+    assert sd_far[0] == pytest.approx(before["R_over_R0@2"][1][1][0], rel=0.05)
+    assert np.array_equal(s.predict("R_over_R0@4", near)[1], before["R_over_R0@4"][0][1])
+    s.save(tmp_path / "s.json")
+    assert Surrogate.load(tmp_path / "s.json").near_limit == s.near_limit
+    # fit_cached keeps it with the k-fold errors: the second call calibrates nothing
+    first, _ = _ballooning_surrogate()
+    first.fit_cached(tmp_path / "fits", folds=5)
+    assert first.near_limit == pytest.approx(extra)
+    with monkeypatch.context() as m:
+        m.setattr(Surrogate, "calibrate_near_limit", lambda self, folds=5: 1 / 0)
+        again, _ = _ballooning_surrogate()
+        assert again.fit_cached(tmp_path / "fits", folds=5).near_limit == first.near_limit

@@ -605,7 +605,7 @@ def verified_values(problem: Problem, result: dict) -> dict[str, float]:
 
 def with_design(surrogate: Surrogate, ratios: dict[str, float], result: dict) -> Surrogate:
     """The surrogate with one more training design (a verification's full-model result),
-    refitted with its hyperparameters kept."""
+    refitted with its hyperparameters and its near-limit calibration kept."""
     curve = _curve(result)
     if curve is None:
         return surrogate
@@ -624,7 +624,8 @@ def with_design(surrogate: Surrogate, ratios: dict[str, float], result: dict) ->
     x = np.vstack([surrogate.x, [[ratios[n] for n in surrogate.names]]])
     values = {q: np.append(v, row[q]) for q, v in surrogate.values.items()}
     return Surrogate(dict(surrogate.bounds), x, values, dict(surrogate.info),
-                     dict(surrogate.thetas), surrogate.recipe)  # fmt: skip
+                     dict(surrogate.thetas), surrogate.recipe,
+                     near_limit=dict(surrogate.near_limit))  # fmt: skip
 
 
 @dataclass

@@ -26,6 +26,17 @@ optimisation), which reproduces the predictions exactly. :meth:`Surrogate.fit_ca
 keeps the fitted hyperparameters (and the k-fold errors) in a folder under a key of the
 training data, so that refitting the same data, as a resumed adaptive sweep does for each
 round it re-derives, reads them instead of optimising again, with the same predictions.
+
+**Near the ballooning limit** the GPs' own error bars are too small: a design for which
+P is the last sweep pressure it holds (its limit point lies within one step above P)
+changes fastest there, and the shipped type II atlas's 5-fold residuals of k/k0 and R/R0
+at those designs are 2-4x their predicted std (75-87% within 2 std, against 93-100%
+elsewhere). :meth:`Surrogate.calibrate_near_limit` measures an extra std per quantity
+from those out-of-fold residuals, and :meth:`Surrogate.predict` adds it in quadrature,
+weighted by the probability that P is the design's last pressure (from the ``p_max``
+surrogate): ``std^2 + P(last) * extra^2``. The mean is unchanged. The top sweep
+pressure has no step above it to tell, and gets no extra. A file without the
+calibration (format-2 files before it) predicts as it did.
 """
 
 from __future__ import annotations
@@ -47,6 +58,9 @@ from .output_folder import write_atomically
 RECIPE = 2
 #: Quantities regressed on their logarithm, by recipe (mean: the median, std relative).
 LOG_TARGETS = {1: ("k0_over_t",), 2: ("k0_over_t", "k_over_k0")}
+#: The fewest designs expected at their last pressure (the sum of P(last) over the
+#: k-fold's held-out designs) from which :meth:`Surrogate.calibrate_near_limit` measures.
+NEAR_LIMIT_DESIGNS = 10
 #: Bump when the regression changes (kernel, hyperparameter bounds, restarts, the
 #: k-fold split): it keys :meth:`Surrogate.fit_cached`'s files with the training data.
 FIT_VERSION = 1
@@ -107,6 +121,9 @@ class Surrogate:
     recipe: int = RECIPE
     #: k-fold errors (:meth:`cross_validate`'s) when :meth:`fit_cached` was asked for them
     errors: dict = field(default_factory=dict, repr=False)
+    #: quantity -> extra std (its units) of a design at its last pressure held
+    #: (:meth:`calibrate_near_limit`; module doc); empty: none
+    near_limit: dict[str, float] = field(default_factory=dict)
     _models: dict = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
@@ -192,6 +209,7 @@ class Surrogate:
         seed 0) are kept there too and set as :attr:`errors`. An unreadable file is
         fitted again and replaced."""
         path = Path(folder) / f"{self.fingerprint()}.json"
+        stored: dict = {}
         try:
             stored = json.loads(path.read_text())
             thetas = {q: [float(v) for v in t] for q, t in stored["thetas"].items()}
@@ -206,13 +224,19 @@ class Surrogate:
         else:
             self.thetas, self._models = thetas, {}
         self.errors = {}
+        near = stored.get("near_limit") if not write else None
         if folds:
             if str(folds) not in kept:
                 kept, write = {**kept, str(folds): self.cross_validate(folds)}, True
             self.errors = kept[str(folds)]
+            if not isinstance(near, dict):
+                near, write = self.calibrate_near_limit(folds), True
+            self.near_limit = {q: float(v) for q, v in near.items()}
         if write:
             record = {"format": "inflatables-surrogate-fit-1", "thetas": self.thetas,
                       "cross_validation": kept}  # fmt: skip
+            if folds:
+                record["near_limit"] = self.near_limit
             Path(folder).mkdir(parents=True, exist_ok=True)
             write_atomically(path, json.dumps(record))
         return self
@@ -237,9 +261,77 @@ class Surrogate:
     def predict(self, quantity: str, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Mean and standard deviation of ``quantity`` at ratios ``x`` (m, d), in its
         units (k0_over_t N/mm^2). For a quantity regressed on its logarithm the mean is
-        the log-normal's median and the std the median times the log's std."""
-        mean, std = self._model(quantity).predict(self.unit(x), return_std=True)
-        return self._back(quantity, mean, std)
+        the log-normal's median and the std the median times the log's std; with a
+        near-limit calibration (module doc) its extra std is added in quadrature,
+        weighted by the probability that the quantity's pressure is the design's last."""
+        mean, std = self._back(quantity, *self._model(quantity).predict(self.unit(x),
+                                                                          return_std=True))
+        extra = self.near_limit.get(quantity, 0.0)
+        if extra > 0:
+            last = self.last_probability(float(quantity.split("@")[1]), x)
+            std = np.sqrt(std**2 + last * extra**2)
+        return mean, std
+
+    def _step(self) -> float:
+        pressures = sorted({float(q.split("@")[1]) for q in self.quantities if "@" in q})
+        return float(min(np.diff([0.0, *pressures]), default=1.0))
+
+    def last_probability(self, pressure: float, x: np.ndarray, model=None) -> np.ndarray:
+        """The probability (m,) that ``pressure`` (kPa, a sweep pressure) is the highest
+        one designs ``x`` hold, from the ``p_max`` surrogate (a step function of the
+        sweep's pressures: half a step either side); zeros without one."""
+        from scipy.special import ndtr
+
+        if model is None:
+            try:
+                model = self._model("p_max")
+            except (KeyError, ValueError):
+                return np.zeros(len(np.atleast_2d(x)))
+        mean, std = model.predict(self.unit(x), return_std=True)
+        half, std = 0.5 * self._step(), np.maximum(std, 1e-12)
+        return ndtr((mean - pressure + half) / std) - ndtr((mean - pressure - half) / std)
+
+    def calibrate_near_limit(self, folds: int = 5, seed: int = 0) -> dict[str, float]:
+        """The extra std (module doc) of each k/k0 and R/R0 below the top sweep pressure,
+        from out-of-fold residuals (``folds``-fold, the fitted hyperparameters kept): the
+        e >= 0 that fits err^2 = std^2 + P(last) e^2 best in least squares over the
+        held-out designs (a method of moments), P(last) from each fold's own ``p_max``
+        fit. Sets and returns :attr:`near_limit`."""
+        self.near_limit = {}
+        pressures = [float(q.split("@")[1]) for q in self.quantities if "@" in q]
+        if not pressures or "p_max" not in self.thetas:
+            return self.near_limit
+        n, top = len(self.x), max(pressures)
+        order = np.random.default_rng(seed).permutation(n)
+        tests = []
+        for k in range(min(folds, n)):
+            test = np.zeros(n, dtype=bool)
+            test[order[k::folds]] = True
+            tests.append((test, self._train("p_max", rows=~test, theta=self.thetas["p_max"])))
+        for q in self.quantities:
+            if "@" not in q or float(q.split("@")[1]) >= top or q not in self.thetas:
+                continue
+            p, y = float(q.split("@")[1]), self.values[q]
+            err2, var, last = [], [], []
+            for test, pmax in tests:
+                test = test & np.isfinite(y)
+                model = self._train(q, rows=~test, theta=self.thetas[q])
+                if model is None or pmax is None or not test.any():
+                    continue
+                mean, std = self._back(q, *model.predict(self.unit(self.x[test]),
+                                                         return_std=True))  # fmt: skip
+                err2.extend(((mean - y[test]) ** 2).tolist())
+                var.extend((std**2).tolist())
+                last.extend(self.last_probability(p, self.x[test], pmax).tolist())
+            e2, v, w = (np.array(a) for a in (err2, var, last))
+            # E[err^2] = std^2 + P(last) extra^2: least squares in extra^2 (moments),
+            # which weighs the designs likely at their last pressure; only where the
+            # designs expected at their last pressure are enough to measure it
+            if float(np.sum(w)) >= NEAR_LIMIT_DESIGNS:
+                extra2 = float(np.sum(w * (e2 - v)) / np.sum(w * w))
+                if extra2 > 0:
+                    self.near_limit[q] = math.sqrt(extra2)
+        return self.near_limit
 
     def cross_validate(self, folds: int = 5, seed: int = 0) -> dict[str, dict[str, float]]:
         """k-fold errors per quantity, with the hyperparameters refitted on each fold's
@@ -285,6 +377,7 @@ class Surrogate:
             "values": {q: [None if not np.isfinite(v) else float(v) for v in y]
                        for q, y in self.values.items()},  # fmt: skip
             "thetas": self.thetas,
+            "near_limit": self.near_limit,
             "info": self.info,
         }
         write_atomically(path, json.dumps(data, indent=1))
@@ -301,6 +394,8 @@ class Surrogate:
                       for q, y in data["values"].items()}  # fmt: skip
             return cls({k: tuple(v) for k, v in data["bounds"].items()},
                        np.array(data["x"], dtype=float), values, data.get("info", {}),
-                       data.get("thetas", {}), recipe)  # fmt: skip
+                       data.get("thetas", {}), recipe,
+                       near_limit={q: float(v) for q, v in
+                                   data.get("near_limit", {}).items()})  # fmt: skip
         except (OSError, ValueError, KeyError, TypeError) as exc:
             raise ValueError(f"{path}: cannot read the surrogate ({exc})") from None

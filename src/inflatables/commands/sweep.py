@@ -248,6 +248,8 @@ def run(args: argparse.Namespace) -> int:
                 surrogate.save(tmp / "surrogate.json")
                 rows = {"quantity": list(errors), **{k: [e[k] for e in errors.values()]
                         for k in ("rms", "max", "within_2_std", "designs")}}  # fmt: skip
+                # the extra std at a design's last pressure held (Surrogate.near_limit)
+                rows["near_limit_std"] = [surrogate.near_limit.get(q, "") for q in errors]
                 write_table(tmp / "cross_validation.csv", rows)
 
         try:
