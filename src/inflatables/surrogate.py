@@ -206,8 +206,9 @@ class Surrogate:
         """:meth:`fit`, or the hyperparameters a fit of the same data left in ``folder``
         (``FINGERPRINT.json``, :meth:`fingerprint`): the same predictions to the bit,
         without optimising. With ``folds`` the k-fold errors (:meth:`cross_validate`,
-        seed 0) are kept there too and set as :attr:`errors`. An unreadable file is
-        fitted again and replaced."""
+        seed 0) are kept there too and set as :attr:`errors`, and the near-limit
+        calibration (:meth:`calibrate_near_limit`, the same folds) as :attr:`near_limit`.
+        An unreadable file is fitted again and replaced."""
         path = Path(folder) / f"{self.fingerprint()}.json"
         stored: dict = {}
         try:
@@ -224,19 +225,18 @@ class Surrogate:
         else:
             self.thetas, self._models = thetas, {}
         self.errors = {}
-        near = stored.get("near_limit") if not write else None
+        near = stored.get("near_limit", {}) if not write else {}
+        near = near if isinstance(near, dict) else {}
         if folds:
             if str(folds) not in kept:
                 kept, write = {**kept, str(folds): self.cross_validate(folds)}, True
             self.errors = kept[str(folds)]
-            if not isinstance(near, dict):
-                near, write = self.calibrate_near_limit(folds), True
-            self.near_limit = {q: float(v) for q, v in near.items()}
+            if not isinstance(near.get(str(folds)), dict):
+                near, write = {**near, str(folds): self.calibrate_near_limit(folds)}, True
+            self.near_limit = {q: float(v) for q, v in near[str(folds)].items()}
         if write:
             record = {"format": "inflatables-surrogate-fit-1", "thetas": self.thetas,
-                      "cross_validation": kept}  # fmt: skip
-            if folds:
-                record["near_limit"] = self.near_limit
+                      "cross_validation": kept, "near_limit": near}  # fmt: skip
             Path(folder).mkdir(parents=True, exist_ok=True)
             write_atomically(path, json.dumps(record))
         return self
