@@ -60,7 +60,7 @@ def scores(surrogate: Surrogate, held: dict) -> dict[str, dict]:
     """Per quantity (p_max aside), the surrogate's errors on the held-out designs that
     hold it: RMS and largest (k0/t relative), the fraction within 2 predicted std."""
     out = {}
-    top = max(float(q.split("@")[1]) for q in surrogate.quantities if "@" in q)
+    top = max(surrogate.pressures)
     for q in surrogate.quantities:
         y = held["values"].get(q)
         if q == "p_max" or y is None or not np.isfinite(y).any():

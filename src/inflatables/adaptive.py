@@ -92,8 +92,7 @@ def _holding(surrogate: Surrogate, candidates: np.ndarray):
     """p -> the probability (m,) that each candidate holds pressure p (kPa), from the
     surrogate of the highest pressure held (half a sweep step of slack: it is a step
     function of the sweep's pressures)."""
-    pressures = sorted({float(q.split("@")[1]) for q in surrogate.quantities if "@" in q})
-    step = min(np.diff([0.0, *pressures]), default=1.0)
+    step = surrogate.step
     if "p_max" not in surrogate.quantities or np.isfinite(surrogate.values["p_max"]).sum() < 2:
         return lambda p: np.ones(len(candidates))
     mean, std = surrogate.predict("p_max", candidates)

@@ -251,8 +251,7 @@ class Problem:
         self.surrogate, self.kind, self.targets = surrogate, kind, list(targets)
         self.fab = fabrication or Fabrication()
         fixes = dict(fixes or {})
-        self.pressures = sorted(float(q.split("@")[1]) for q in surrogate.quantities
-                                if q.startswith("k_over_k0@"))  # fmt: skip
+        self.pressures = surrogate.pressures
         self.step = (np.diff([0.0, *self.pressures]).max() if self.pressures else 0.0)
         for t in self.targets:
             if t.pressure_kpa is not None and not (

@@ -52,7 +52,7 @@ def paper_particles(kind: str) -> dict[str, dict[str, float]]:
 
 def _quantities(surrogate: Surrogate) -> dict[str, tuple[str, str]]:
     """Map quantity -> (surrogate quantity, title)."""
-    top = max(float(q.split("@")[1]) for q in surrogate.quantities if q.startswith("k_over"))
+    top = max(surrogate.pressures)
     return {
         "dk": (f"k_over_k0@{top:g}", f"k/k0 - 1 at {top:.3g} kPa (sign and size of dk/dp)"),
         "k0": ("k0_over_t", "k0/t (N/mm^2)"),

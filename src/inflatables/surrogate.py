@@ -139,6 +139,17 @@ class Surrogate:
     def quantities(self) -> tuple[str, ...]:
         return tuple(self.values)
 
+    @property
+    def pressures(self) -> list[float]:
+        """The sweep's pressures above 0 (kPa), ascending: those of the ``Q@P`` quantities."""
+        return sorted({float(q.split("@")[1]) for q in self.quantities if "@" in q})
+
+    @property
+    def step(self) -> float:
+        """The sweep's pressure step (kPa): the smallest gap between its pressures, from 0
+        (1 without pressures)."""
+        return float(min(np.diff([0.0, *self.pressures]), default=1.0))
+
     def unit(self, x: np.ndarray) -> np.ndarray:
         """The regression's inputs (m, d) of ratios ``x``: each ratio scaled to the unit
         interval of its bounds; with recipe 2 a type II design's Ra/t replaced by the
@@ -272,10 +283,6 @@ class Surrogate:
             std = np.sqrt(std**2 + last * extra**2)
         return mean, std
 
-    def _step(self) -> float:
-        pressures = sorted({float(q.split("@")[1]) for q in self.quantities if "@" in q})
-        return float(min(np.diff([0.0, *pressures]), default=1.0))
-
     def last_probability(self, pressure: float, x: np.ndarray, model=None) -> np.ndarray:
         """The probability (m,) that ``pressure`` (kPa, a sweep pressure) is the highest
         one designs ``x`` hold, from the ``p_max`` surrogate (a step function of the
@@ -288,7 +295,7 @@ class Surrogate:
             except (KeyError, ValueError):
                 return np.zeros(len(np.atleast_2d(x)))
         mean, std = model.predict(self.unit(x), return_std=True)
-        half, std = 0.5 * self._step(), np.maximum(std, 1e-12)
+        half, std = 0.5 * self.step, np.maximum(std, 1e-12)
         return ndtr((mean - pressure + half) / std) - ndtr((mean - pressure - half) / std)
 
     def calibrate_near_limit(self, folds: int = 5, seed: int = 0) -> dict[str, float]:
@@ -298,10 +305,9 @@ class Surrogate:
         held-out designs (a method of moments), P(last) from each fold's own ``p_max``
         fit. Sets and returns :attr:`near_limit`."""
         self.near_limit = {}
-        pressures = [float(q.split("@")[1]) for q in self.quantities if "@" in q]
-        if not pressures or "p_max" not in self.thetas:
+        if not self.pressures or "p_max" not in self.thetas:
             return self.near_limit
-        n, top = len(self.x), max(pressures)
+        n, top = len(self.x), max(self.pressures)
         order = np.random.default_rng(seed).permutation(n)
         tests = []
         for k in range(min(folds, n)):
@@ -309,9 +315,10 @@ class Surrogate:
             test[order[k::folds]] = True
             tests.append((test, self._train("p_max", rows=~test, theta=self.thetas["p_max"])))
         for q in self.quantities:
-            if "@" not in q or float(q.split("@")[1]) >= top or q not in self.thetas:
+            p = float(q.split("@")[1]) if "@" in q else top
+            if p >= top or q not in self.thetas:
                 continue
-            p, y = float(q.split("@")[1]), self.values[q]
+            y = self.values[q]
             err2, var, last = [], [], []
             for test, pmax in tests:
                 test = test & np.isfinite(y)
