@@ -42,7 +42,7 @@ from inflatables.inverse import (
     run_forward,
 )
 from inflatables.materials import PRESETS
-from inflatables.protocol import _worker_init
+from inflatables.protocol import worker_init
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT.parent / "shared" / "reference" / "Inflatable-particles"
@@ -78,7 +78,7 @@ def main() -> None:
     only = [float(v) for v in args.only.split(",")] if args.only else list(targets)
     ctx = multiprocessing.get_context("fork")
     rows, saved = [], []
-    with ProcessPoolExecutor(args.jobs, mp_context=ctx, initializer=_worker_init) as pool:
+    with ProcessPoolExecutor(args.jobs, mp_context=ctx, initializer=worker_init) as pool:
         for rt in only:
             t0 = time.perf_counter()
             try:

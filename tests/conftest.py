@@ -2,12 +2,21 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 
+from inflatables import threads
 from inflatables.geometry import TypeI
 from inflatables.meshing import mesh_particle
 from inflatables.verification import mesh_block
+
+if os.environ.get("PYTEST_XDIST_WORKER"):
+    # ``pytest -n auto`` runs one test process per core: each computes on one thread, as
+    # the package's own pools do (inflatables.threads), or OpenBLAS's idle threads spin
+    # on the cores the other test processes compute on.
+    threads.single_threaded()
 
 
 @pytest.fixture(scope="session")

@@ -233,8 +233,9 @@ class _RecordingPool:
 
 
 def test_free_workers_take_the_highest_pressure_inflated_so_far():
-    """Two workers: the first two states inflated go out at once; each worker that frees
-    up then takes the highest pressure waiting, so short low-pressure sweeps end the curve."""
+    """Two jobs: while this process inflates, one sweep runs at a time (the inflation is
+    the other job); each worker that frees up takes the highest pressure waiting, and when
+    the inflation is over both workers sweep, so short low-pressure sweeps end the curve."""
 
     class Experiment:  # what Compressions reads of one
         protocol = Protocol(tuple(kpa_to_mpa(v) for v in (0.0, 1.0, 2.0, 3.0, 4.0)))
@@ -246,13 +247,17 @@ def test_free_workers_take_the_highest_pressure_inflated_so_far():
     pool = compressions.pool = _RecordingPool()
     for kpa in (0.0, 1.0, 2.0):
         compressions.submit(Inflated(kpa_to_mpa(kpa), np.zeros((1, 3)), 0))
-    assert pool.handed == [0.0, kpa_to_mpa(1.0)]  # 2.0 waits for a free worker
+    assert pool.handed == [0.0]  # 1 and 2 kPa wait: the other core inflates
+    compressions._finished(None)  # the worker frees up: the highest waiting is 2 kPa
+    assert pool.handed == [0.0, kpa_to_mpa(2.0)]
     for kpa in (3.0, 4.0):
         compressions.submit(Inflated(kpa_to_mpa(kpa), np.zeros((1, 3)), 0))
-    compressions._finished(None)  # a worker frees up: the highest waiting is 4 kPa
+    assert len(pool.handed) == 2
+    compressions.inflated()  # the inflation's core is free: 4 kPa goes out at once
+    assert pool.handed == [kpa_to_mpa(v) for v in (0.0, 2.0, 4.0)]
     compressions._finished(None)
     compressions._finished(None)
-    assert pool.handed == [kpa_to_mpa(v) for v in (0.0, 1.0, 4.0, 3.0, 2.0)]
+    assert pool.handed == [kpa_to_mpa(v) for v in (0.0, 2.0, 4.0, 3.0, 1.0)]
 
 
 def test_one_moving_plate_gives_the_same_forces(paper_particle, coarse_mesh):

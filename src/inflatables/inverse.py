@@ -49,7 +49,7 @@ from .laws import get_law
 from .materials import Material
 from .models.contact import FlatContact
 from .models.continuum import ContinuumModel
-from .protocol import Protocol, _worker_init, run_curve
+from .protocol import Protocol, run_curve, worker_init
 from .solvers import SolverOptions
 from .units import kpa_to_mpa
 
@@ -294,7 +294,7 @@ def calibrate(
     own = executor is None and jobs > 1
     if own:
         ctx = multiprocessing.get_context("fork")
-        executor = ProcessPoolExecutor(jobs, mp_context=ctx, initializer=_worker_init)
+        executor = ProcessPoolExecutor(jobs, mp_context=ctx, initializer=worker_init)
     cache: dict[bytes, np.ndarray] = {}
     runs = 0
 

@@ -23,6 +23,7 @@ solved, in which order, and what is measured.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import multiprocessing
 import multiprocessing.pool
@@ -32,10 +33,9 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
-import numba
 import numpy as np
 
-from . import interrupts
+from . import interrupts, threads
 from .analysis import fit_stiffness, rigid_align, top_fraction_mean
 from .contracts import BuiltModel, ContactTerm, ParticleModel, ParticleSpec
 from .energy import Total
@@ -529,12 +529,13 @@ def _moved(contact: ContactTerm, moving: str, left0: float | None, right0: float
     return contact.moved(None if left0 is None else left0 + closure / 2, right0 - closure / 2)
 
 
-def _worker_init() -> None:
+def worker_init() -> None:
     """Worker initialiser (:func:`inflatables.interrupts.worker_init`: the run that forked
     this worker handles Ctrl-C and SIGTERM, and the worker dies with it). Parallel kernels
-    run on one thread in a worker (the processes already use the cores)."""
+    and BLAS run on one thread in a worker (the processes already use the cores,
+    :mod:`inflatables.threads`)."""
     interrupts.worker_init()
-    numba.set_num_threads(1)  # the sweeps share the cores: no threads within each
+    threads.single_threaded()  # the sweeps share the cores: no threads within each
 
 
 def _compress_task(exp: Experiment, task: tuple[int, float, np.ndarray]) -> tuple[int, Sweep]:
@@ -555,6 +556,15 @@ class Compressions:
     highest pressure inflated so far: the sweeps of the most inflated particles take the
     most iterations, so the last sweeps to run, while other workers may idle, are short
     ones (longest first).
+
+    The inflation counts as one of the ``jobs``: while this process inflates, ``jobs - 1``
+    sweeps run, and all ``jobs`` once it is over (:meth:`inflated`). Eleven sweeps and the
+    inflation on 2 cores are twelve tasks of about the same length; with both workers
+    sweeping beside the inflation (three processes on two cores), the odd eleventh
+    sweep ran alone at the end: the Yeoh r/t = 0 curve of ``benchmarks/speed_table.py``
+    took 21.1-21.7 s that way and takes 19.9-20.3 s so (interleaved runs on 2 cores), every
+    k the same to the bit. In parallel the workers and this process compute on one thread
+    each (:mod:`inflatables.threads`).
     """
 
     def __init__(self, exp: Experiment, jobs: int, tick):
@@ -569,9 +579,13 @@ class Compressions:
         self.waiting: list[tuple[int, float, np.ndarray]] = []  # inflated, not yet handed out
         self.pending: dict[int, multiprocessing.pool.AsyncResult] = {}
         self.running = 0
+        self.inflating = True  # this process inflates: a job's core is its
         self.lock = threading.Lock()
+        self._threads = contextlib.ExitStack()
 
     def __enter__(self) -> Compressions:
+        if self.parallel:  # this process computes beside its workers: one thread too
+            self._threads.enter_context(threads.limited())
         return self
 
     def __exit__(self, kind, value, traceback) -> None:
@@ -583,6 +597,7 @@ class Compressions:
             else:  # an error, Ctrl-C or SIGTERM: stop the workers now
                 pool.terminate()
             pool.join()
+        self._threads.close()
 
     def submit(self, state: Inflated) -> None:
         """Start (or queue) the sweep of the next inflated state."""
@@ -592,13 +607,15 @@ class Compressions:
             with self.lock:
                 if self.pool is None:
                     ctx = multiprocessing.get_context("fork")
-                    self.pool = ctx.Pool(self.workers, initializer=_worker_init)
+                    self.pool = ctx.Pool(self.workers, initializer=worker_init)
                 self.waiting.append(task)
                 self._hand_out()
 
     def _hand_out(self) -> None:
-        """Give free workers the highest pressures waiting (call with the lock held)."""
-        while self.pool is not None and self.waiting and self.running < self.workers:
+        """Give free workers the highest pressures waiting (call with the lock held); while
+        this process inflates, one worker fewer."""
+        free = self.workers - (1 if self.inflating else 0)
+        while self.pool is not None and self.waiting and self.running < free:
             task = max(self.waiting, key=lambda t: t[1])
             self.waiting.remove(task)
             self.running += 1
@@ -611,6 +628,12 @@ class Compressions:
         """A sweep ended (the pool's result thread): its worker takes the next one."""
         with self.lock:
             self.running -= 1
+            self._hand_out()
+
+    def inflated(self) -> None:
+        """The inflation is over (or stopped at a limit): its core takes sweeps too."""
+        with self.lock:
+            self.inflating = False
             self._hand_out()
 
     def results(self) -> list[Sweep]:
@@ -743,6 +766,7 @@ def run_curve(
             if not (up_to_limit and len(inflated) >= 2):
                 raise
             limit = {"message": str(exc), "held_kPa": exc.held_kpa}
+        compressions.inflated()
         sweeps = compressions.results()
     for sweep in sweeps:
         stats.merge(sweep.stats)

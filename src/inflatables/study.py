@@ -35,7 +35,7 @@ from . import __version__, interrupts
 from .contracts import ParticleModel
 from .geometry import TypeI, TypeII
 from .output_folder import write_atomically
-from .protocol import PressureLimitError
+from .protocol import PressureLimitError, worker_init
 from .solvers import SolverOptions
 
 #: The version of the results. Bump it with every change that can move a number a user
@@ -239,7 +239,7 @@ def run_study(
         elif todo:
             own = executor is None
             pool = executor or ProcessPoolExecutor(max_workers=min(jobs, len(todo)),
-                                                   initializer=interrupts.worker_init)
+                                                   initializer=worker_init)
             try:
                 # the longest cases first, so that the last ones to finish are short
                 # and no worker idles long at the end (the results do not depend on it)

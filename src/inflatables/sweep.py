@@ -80,10 +80,11 @@ class Sweep:
 
 def run_single_threaded(case: Case) -> dict:
     """:func:`~inflatables.study.run_case` on a worker that shares the machine with
-    others: the kernels' threads limited to one (the workers already use the cores)."""
-    import numba
+    others: the kernels' and BLAS's threads limited to one (the workers already use the
+    cores, :mod:`inflatables.threads`)."""
+    from .threads import single_threaded
 
-    numba.set_num_threads(1)
+    single_threaded()
     return run_case(case)
 
 
