@@ -562,9 +562,9 @@ class Compressions:
     inflation on 2 cores are twelve tasks of about the same length; with both workers
     sweeping beside the inflation (three processes on two cores), the odd eleventh
     sweep ran alone at the end: the Yeoh r/t = 0 curve of ``benchmarks/speed_table.py``
-    took 21.1-21.7 s that way and takes 19.9-20.3 s so (interleaved runs on 2 cores), every
-    k the same to the bit. In parallel the workers and this process compute on one thread
-    each (:mod:`inflatables.threads`).
+    took a median 21.2 s that way and takes 20.3 s so (six interleaved runs of each on 2
+    cores), every k the same to the bit. In parallel the workers and this process compute
+    on one thread each (:mod:`inflatables.threads`).
     """
 
     def __init__(self, exp: Experiment, jobs: int, tick):
