@@ -579,7 +579,7 @@ class Compressions:
         self.waiting: list[tuple[int, float, np.ndarray]] = []  # inflated, not yet handed out
         self.pending: dict[int, multiprocessing.pool.AsyncResult] = {}
         self.running = 0
-        self.inflating = True  # this process inflates: a job's core is its
+        self.inflating = True  # while this process inflates, it holds one job's core
         self.lock = threading.Lock()
         self._threads = contextlib.ExitStack()
 
