@@ -26,44 +26,41 @@ needs_fork = pytest.mark.skipif(
 )
 
 
-@needs_fork
-def test_a_pool_worker_computes_on_one_thread():
-    """The initialiser of every pool that shares the cores (a curve's sweeps, a study's
-    cases, the inverse fit) leaves each BLAS library and Numba at one thread, where the
-    worker would otherwise inherit the parent's two."""
+@pytest.fixture
+def two_threads():
+    """BLAS and Numba at two threads for the test (skipped where they cannot have two),
+    Numba as it was afterwards."""
     if numba.config.NUMBA_NUM_THREADS < 2:
         pytest.skip("Numba has a single thread here: nothing to limit")
-    ctx = multiprocessing.get_context("fork")
     before = numba.get_num_threads()
     with threadpool_limits(2, user_api="blas"):
         if max(_blas_threads(), default=1) < 2:
             pytest.skip("BLAS runs a single thread here: nothing to limit")
         numba.set_num_threads(2)
         try:
-            with ProcessPoolExecutor(1, mp_context=ctx) as pool:
-                blas, jit = pool.submit(_probe).result()
-            assert jit == 2 and max(blas) == 2  # the control: what a worker inherits
-            with ProcessPoolExecutor(1, mp_context=ctx, initializer=worker_init) as pool:
-                blas, jit = pool.submit(_probe).result()
+            yield
         finally:
             numba.set_num_threads(before)
+
+
+@needs_fork
+def test_a_pool_worker_computes_on_one_thread(two_threads):
+    """The initialiser of every pool that shares the cores (a curve's sweeps, a study's
+    cases, the inverse fit) leaves each BLAS library and Numba at one thread, where the
+    worker would otherwise inherit the parent's two."""
+    ctx = multiprocessing.get_context("fork")
+    with ProcessPoolExecutor(1, mp_context=ctx) as pool:
+        blas, jit = pool.submit(_probe).result()
+    assert jit == 2 and max(blas) == 2  # the control: what a worker inherits
+    with ProcessPoolExecutor(1, mp_context=ctx, initializer=worker_init) as pool:
+        blas, jit = pool.submit(_probe).result()
     assert blas and set(blas) == {1}
     assert jit == 1
 
 
-def test_limited_is_one_thread_inside_and_as_before_after():
-    if numba.config.NUMBA_NUM_THREADS < 2:
-        pytest.skip("Numba has a single thread here: nothing to limit")
-    before = numba.get_num_threads()
-    with threadpool_limits(2, user_api="blas"):
-        if max(_blas_threads(), default=1) < 2:
-            pytest.skip("BLAS runs a single thread here: nothing to limit")
-        numba.set_num_threads(2)
-        try:
-            with threads.limited():
-                assert set(_blas_threads()) == {1}
-                assert numba.get_num_threads() == 1
-            assert max(_blas_threads()) == 2
-            assert numba.get_num_threads() == 2
-        finally:
-            numba.set_num_threads(before)
+def test_limited_is_one_thread_inside_and_as_before_after(two_threads):
+    with threads.limited():
+        assert set(_blas_threads()) == {1}
+        assert numba.get_num_threads() == 1
+    assert max(_blas_threads()) == 2
+    assert numba.get_num_threads() == 2
