@@ -120,3 +120,40 @@ def test_measured_curves_load_from_an_analyze_summary(tmp_path):
     f.write_text("pressure_kPa,k_N_per_mm\n1,0.14\n2,0.1\n")
     with pytest.raises(DataError, match="first pressure must be 0"):
         load_measured(f)
+
+
+def test_the_label_key_as_published_with_its_uncommented_header(tmp_path):
+    """The real ``particle_label-key.txt`` starts with an uncommented header line (issue 29:
+    it stopped ``study type-ii-paper`` at line 1), has tabs, trailing comments and no final
+    newline; a non-numeric line after the data started is still an error."""
+    from inflatables.experiments import load_label_key
+
+    path = tmp_path / "particle_label-key.txt"
+    path.write_text("Particle label, r/t, Ra/t, R/t, H/t\nA\t1.5\t6\t10\t5\n"
+                    "N\t1.5\t6\t10\t5  \t\t#scale 1.25x")  # fmt: skip
+    key = load_label_key(path)
+    assert sorted(key) == ["A", "N"] and key["N"].comment == "scale 1.25x"
+    assert key["A"].Ra_over_t == 6.0 and key["N"].h_over_t == 5.0
+    path.write_text("Particle label, r/t, Ra/t, R/t, H/t\nA 1.5 6 10 5\nlabel r/t Ra/t R/t H/t\n")
+    with pytest.raises(DataError, match="line 3: non-numeric ratio"):
+        load_label_key(path)
+    table = tmp_path / "k_vs_P_header.txt"
+    table.write_text("pressure radius err stiffness err\n0 0 0 0.14 0.001\n0.1 0 0 0.13 0.001")
+    assert np.allclose(load_k_vs_p(table).k, [0.14, 0.13])
+
+
+def test_the_authors_files_load_as_published():
+    """Every measured file of ../shared/reference as the authors publish them: the type I
+    curves, the label key (uncommented header) and the six type II curves given to us."""
+    from inflatables.experiments import load_type_ii
+
+    root = REFERENCE / "Inflatable-particles"
+    if not root.exists():
+        pytest.skip(f"reference data not found at {root} (clone with ../shared beside it)")
+    assert len(load_type_i(root)) == 4
+    key, curves = load_type_ii(root)
+    assert {"A", "C", "E", "G", "L", "N"} <= set(curves) and "K" in key
+    assert key["N"].comment == "scale 1.25x" and key["L"].R_over_t == 6.67
+    a = curves["A"]
+    assert np.isclose(a.pressure_kpa[0], 0) and np.isclose(a.k_over_k0[0], 1.0)
+    assert np.isclose(a.k_over_k0[2], 1.207933961)  # 0.4 psi, as the file gives it

@@ -76,6 +76,21 @@ def test_a_fit_out_of_runs_is_an_error_not_a_result():
         calibrate([target], SETUP, ("C10",), jobs=1, max_runs=2)
 
 
+def test_a_fit_that_does_not_reach_the_data_is_an_error_with_its_misfit():
+    """Issue 29: a fit that ends far from the data (here k(p) rising by half, which no C10
+    can give: C10 scales k at every pressure alike) is an error naming the misfit, not a
+    material. The same fit with a looser limit is a result whose misfit is reported."""
+    from inflatables.inverse import CalibrationError
+
+    truth = forward(SETUP, (0.036,), Target(PARTICLE, PRESSURES, np.ones(2), np.zeros(2)))
+    target = Target(PARTICLE, PRESSURES, truth * [1.0, 1.5], 0.01 * truth)
+    with pytest.raises(CalibrationError, match=r"does not reach the measurements.*RMS relative "
+                       r"error of k of 2\d%"):  # fmt: skip
+        calibrate([target], SETUP, ("C10",), jobs=1, max_runs=20, max_misfit=0.1)
+    result = calibrate([target], SETUP, ("C10",), jobs=1, max_runs=20, max_misfit=0.5)
+    assert 0.18 < result.relative_misfit < 0.21
+
+
 def test_a_fabrication_parameter_is_fitted_like_a_constant():
     """Synthetic k(p) of a particle with a 3 mm seam of modulus ratio 2.5 (C10 known):
     the fit of seam_modulus_ratio from 1.5 returns 2.5, and the fitted setup carries it."""

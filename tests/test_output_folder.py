@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import csv
 import errno
+import json
 import os
 import signal
 import stat
@@ -75,6 +76,49 @@ def test_a_rerun_keeps_the_users_files_and_replaces_ours(tmp_path):
     assert analyze(data, out) == 0
     assert (out / "my_notes.txt").read_text() == "mine" and (out / "k_vs_p.png").exists()
     assert not list(out.glob(".inflatables-*")) and not list(tmp_path.glob(".out.*"))
+
+
+def _publish(out: Path, command: str, files: dict[str, str]) -> None:
+    with reserve(out, command) as reservation:
+        reservation.publish(lambda tmp: [(tmp / n).write_text(t) for n, t in files.items()])
+
+
+def test_another_commands_outputs_are_never_replaced(tmp_path):
+    """Issue 29: ``calibrate --out X`` then ``design --out X`` deleted material.json; now the
+    second run is refused, naming the command and its files, and nothing is touched. A
+    rerun of the same command replaces its own files (and keeps the user's)."""
+    out = tmp_path / "X"
+    _publish(out, "calibrate", {"material.json": "{}", "fit.csv": "a"})
+    marker = json.loads((out / "inputs.json").read_text())
+    assert marker["command"] == "calibrate" and marker["files"] == ["fit.csv", "material.json"]
+    with pytest.raises(OutputError, match=r"`inflatables calibrate` \(fit.csv, material.json\)"
+                       r".*`inflatables design`"):  # fmt: skip
+        reserve(out, "design")
+    assert sorted(p.name for p in out.iterdir()) == ["fit.csv", "inputs.json", "material.json"]
+    (out / "notes.txt").write_text("mine")
+    _publish(out, "calibrate", {"material.json": "{\"C10\": 1}"})
+    assert (out / "material.json").read_text() == '{"C10": 1}' and not (out / "fit.csv").exists()
+    assert (out / "notes.txt").read_text() == "mine"
+
+
+def test_folders_written_before_outputs_were_signed_are_ours(tmp_path):
+    """A sweep's atlas folder written without ``inputs.json`` (the shipped atlases) is the
+    sweep's: ``sweep --out`` into it extends it (the atlases' README does this), and it is
+    refused to any other command."""
+    import shutil
+
+    import inflatables
+
+    shipped = Path(inflatables.__file__).parent / "atlases" / "I"
+    atlas = tmp_path / "I"
+    shutil.copytree(shipped, atlas)
+    assert not (atlas / "inputs.json").exists()
+    assert output_folder.owner(atlas) == "sweep"
+    with pytest.raises(OutputError, match="`inflatables sweep`"):
+        reserve(atlas, "design")
+    _publish(atlas, "sweep", {"atlas.csv": "new"})
+    assert (atlas / "atlas.csv").read_text() == "new" and (atlas / "surrogate.json").exists()
+    assert json.loads((atlas / "inputs.json").read_text())["command"] == "sweep"
 
 
 def test_a_folder_held_by_another_run_is_refused(tmp_path, capsys):

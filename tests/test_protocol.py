@@ -229,7 +229,7 @@ class _RecordingPool:
         self.handed: list[float] = []
 
     def apply_async(self, func, args, callback=None, error_callback=None):
-        self.handed.append(args[1][1])  # the task's pressure
+        self.handed.append(args[0][1])  # the task's pressure
 
 
 def test_free_workers_take_the_highest_pressure_inflated_so_far():

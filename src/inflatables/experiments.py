@@ -37,6 +37,29 @@ class DataError(ValueError):
     """A missing or malformed experimental data file (the message names file and line)."""
 
 
+#: The compressive stiffness (N/mm) a silicone particle of this kind can have: the paper's
+#: particles measure 0.06-0.2 N/mm, the shipped atlases span about 0.02-1 N/mm at
+#: t = 2 mm, and a silicone ten times stiffer than Ecoflex 00-50 in a particle twice the
+#: size stays below 10 N/mm. A k outside is a unit mistake far more often than a particle
+#: (forces in mN read as N give 1000 times the stiffness).
+PLAUSIBLE_STIFFNESS = (1e-3, 20.0)
+
+
+def implausible_stiffness(k, what: str = "k") -> str | None:
+    """A warning if any of ``k`` (N/mm) is outside :data:`PLAUSIBLE_STIFFNESS`, else None."""
+    values = np.atleast_1d(np.asarray(k, dtype=float))
+    low, high = PLAUSIBLE_STIFFNESS
+    bad = values[~((values >= low) & (values <= high))]
+    if bad.size == 0:
+        return None
+    shown = ", ".join(f"{v:.4g}" for v in bad[:3]) + (", ..." if bad.size > 3 else "")
+    return (
+        f"{what} = {shown} N/mm is outside {low:g}-{high:g} N/mm, the range of silicone "
+        "particles of this kind: are the forces in N and the displacements in mm? (forces "
+        "in mN read as N give 1000 times the stiffness)"
+    )
+
+
 @dataclass(frozen=True, eq=False)
 class Measured:
     """One measured k(p) curve (pressures in kPa, k in N/mm)."""
@@ -55,8 +78,22 @@ class Measured:
         return self.k / self.k[0]
 
 
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
 def _rows(path: Path):
-    """(line number, fields, comment) of the non-comment lines of a text file."""
+    """(line number, fields, comment) of the data lines of a text file, as the authors
+    publish them: ``#`` starts a comment (whole-line comments, commented-out data rows,
+    trailing comments such as ``#scale 1.25x``), fields are separated by whitespace or
+    commas, the last line may lack its newline, and the first line that is not a comment
+    may be an uncommented header (``Particle label, r/t, Ra/t, R/t, H/t``): a line with no
+    number in it, before any data row, is skipped as one. A line without numbers after
+    the data has started is kept, to be reported as malformed."""
     path = Path(path)
     if not path.is_file():
         raise DataError(f"{path}: file not found")
@@ -64,10 +101,17 @@ def _rows(path: Path):
         text = path.read_text()
     except UnicodeDecodeError:
         raise DataError(f"{path}: not a text file") from None
+    started = False
     for number, line in enumerate(text.splitlines(), start=1):
         body, _, comment = line.partition("#")
-        if body.strip():
-            yield number, body.replace(",", " ").split(), comment.strip()
+        fields = body.replace(",", " ").split()
+        if not fields:
+            continue
+        if not started and not any(_is_number(f) for f in fields):
+            started = True  # the header line (only the first line may be one)
+            continue
+        started = True
+        yield number, fields, comment.strip()
 
 
 def read_table(path: Path, n_columns: int) -> np.ndarray:

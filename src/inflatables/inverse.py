@@ -51,11 +51,20 @@ from .models.contact import FlatContact
 from .models.continuum import ContinuumModel
 from .protocol import Protocol, run_curve, worker_init
 from .solvers import SolverOptions
+from .tasks import freeze, run_frozen
 from .units import kpa_to_mpa
 
 
 class CalibrationError(RuntimeError):
-    """A calibration that cannot go on (a forward run without a result)."""
+    """A calibration that cannot go on (a forward run without a result), or one that ends
+    too far from the measurements to be a result."""
+
+
+#: The RMS relative error of the fitted k against the measured k beyond which a fit is not
+#: a result (:func:`calibrate`). The worst honest fit we know is far inside: the Yeoh fit
+#: to the type I r/t = 0 particle, whose shape the model cannot follow, ends with k0 11%
+#: off and RMS(k/k0) 0.067.
+MAX_MISFIT = 0.3
 
 
 @dataclass(frozen=True, eq=False)
@@ -108,6 +117,7 @@ class Calibration:
     k_initial: tuple[np.ndarray, ...]
     k_fitted: tuple[np.ndarray, ...]
     residual_std: float  # s (in units of sigma)
+    relative_misfit: float  # RMS of (k_fit - k_meas) / k_meas over every measured point
     runs: int
     iterations: int
     wall_time: float
@@ -257,6 +267,7 @@ def calibrate(
     tolerance: float = 1e-3,
     executor: Executor | None = None,
     progress: Callable[[str], None] | None = None,
+    max_misfit: float = MAX_MISFIT,
 ) -> Calibration:
     """Fit the parameters ``fit`` to the targets (see the module docstring).
 
@@ -265,7 +276,13 @@ def calibrate(
     max_runs : forward runs (all targets together) before the fit gives up.
     tolerance : relative change of the parameters and of the cost that ends the fit
         (1e-3: the measured k scatter by about 1.5%, far more than that moves k).
+    max_misfit : the largest RMS relative error of the fitted k against the measured k
+        that is a result; a fit that ends further from the data than that (it cannot
+        reach them: a unit mistake, a particle the model cannot be) raises
+        :class:`CalibrationError` with the misfit, and nothing is returned.
     """
+    if not (0 < max_misfit):
+        raise ValueError(f"max_misfit = {max_misfit!r}: must be > 0 (a fraction, 0.3 = 30%)")
     start = time.perf_counter()
     if not targets:
         raise ValueError("targets: no measured particle given")
@@ -311,7 +328,8 @@ def calibrate(
         tasks = [task for x in todo for task in tasks_for(x)]
         if tasks:
             if executor is not None:  # waits that see Ctrl-C and SIGTERM (interrupts)
-                futures = [executor.submit(run_forward, t) for t in tasks]
+                # each run pickled here as it is handed out (inflatables.tasks)
+                futures = [executor.submit(run_frozen, freeze(run_forward, t)) for t in tasks]
                 list(interrupts.as_completed(futures))
                 results = [f.result() for f in futures]
             else:
@@ -370,6 +388,18 @@ def calibrate(
             executor.shutdown()
     if np.isnan(k_fit).any():
         raise CalibrationError("the fit ended where a particle cannot hold a measured pressure")
+    misfit = float(np.sqrt(np.mean(((k_fit - k_meas) / k_meas) ** 2)))
+    if not misfit <= max_misfit:
+        worst = int(np.argmax(np.abs(k_fit - k_meas) / k_meas))
+        shown = ", ".join(f"{n} = {_shown(v, u)}" for n, v, u in zip(names, res.x, units,
+                                                                    strict=True))  # fmt: skip
+        raise CalibrationError(
+            f"the fit does not reach the measurements: it ends at {shown} with k = "
+            f"{k_fit[worst]:.4g} N/mm where {k_meas[worst]:.4g} N/mm was measured, an RMS "
+            f"relative error of k of {misfit:.0%} (at most {max_misfit:.0%} is a result, "
+            "--max-misfit); check the units of the measurements (forces in N, displacements "
+            "in mm) and that the particle's geometry is the measured one"
+        )
     r = (k_fit - k_meas) / sigma
     dof = n_points - len(names)
     s2 = float(r @ r) / dof
@@ -391,7 +421,7 @@ def calibrate(
         material=setup.model(constants).material, particles=particles,
         fabrication=fitted_setup.fabrication,
         k_initial=tuple(np.split(k_start, split)), k_fitted=tuple(np.split(k_fit, split)),
-        residual_std=math.sqrt(s2), runs=runs, iterations=int(res.nfev),
+        residual_std=math.sqrt(s2), relative_misfit=misfit, runs=runs, iterations=int(res.nfev),
         wall_time=time.perf_counter() - start, message=str(res.message),
     )  # fmt: skip
 

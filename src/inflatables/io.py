@@ -121,7 +121,7 @@ def write_states_vtu(result: SimulationResult, folder: Path) -> None:
 def write_results(result: SimulationResult, out: str | Path, write_vtu: bool = True) -> Path:
     """Write every output of ``result`` into the folder ``out`` (checked, locked and
     published as :mod:`inflatables.output_folder` says); returns the folder."""
-    with reserve(out) as reservation:
+    with reserve(out, "simulate") as reservation:
         return reservation.publish(lambda folder: write_result_files(result, folder, write_vtu))
 
 

@@ -3,12 +3,14 @@ whole or not at all, and never at the expense of files inflatables did not write
 
 A run first **reserves** its folder (:func:`reserve`): the folder (or the nearest folder
 above it that exists) must be a directory this process can write in, a folder that exists
-must be empty or one written by inflatables (it holds our ``inputs.json``), and no other
-run may hold it: a lock file ``.NAME.lock`` beside it (a POSIX lock, released by the
-system when the process ends, however it ends) is taken for the whole run, and a second
-run into the same folder is refused with the process that holds it. With the lock held,
-temporary folders of earlier runs that were killed (``.NAME.inflatables-*`` beside it) are
-removed.
+must be empty or one written by the same inflatables command (our ``inputs.json`` names
+the command; a rerun replaces its own outputs, while another command's outputs, a
+calibration's ``material.json`` under a design, say, are never replaced: that run is
+refused), and no other run may hold it: a lock file ``.NAME.lock`` beside it (a POSIX
+lock, released by the system when the process ends, however it ends) is taken for the
+whole run, and a second run into the same folder is refused with the process that holds
+it. With the lock held, temporary folders of earlier runs that were killed
+(``.NAME.inflatables-*`` beside it) are removed.
 
 Outputs are then written into a fresh temporary sibling and **published**
 (:meth:`Reservation.publish`): a new folder is renamed into place; into an existing one
@@ -58,11 +60,38 @@ def _umask() -> int:
     return mask
 
 
-def _is_ours(folder: Path) -> bool:
+#: Folders written before every command signed its outputs with ``inputs.json`` (the
+#: shipped atlases among them): the command, the file that marks them and keys it holds.
+_UNSIGNED = (
+    ("sweep", "sweep.json", ("bounds", "outcomes", "results_schema")),
+    ("design", "design.json", ("targets", "atlas", "reachable")),
+)
+
+
+def _read_json(path: Path) -> dict | None:
     try:
-        return json.loads((folder / MARKER).read_text()).get("tool") == "inflatables"
-    except (OSError, ValueError, AttributeError):
-        return False
+        data = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    return data if isinstance(data, dict) else None
+
+
+def owner(folder: Path) -> str | None:
+    """The inflatables command that wrote ``folder`` (``"design"``, ``"export cad"``, ...),
+    ``""`` for one of ours that does not say (written by inflatables 0.6 or earlier), or
+    None if inflatables did not write it."""
+    marker = _read_json(folder / MARKER)
+    if marker is not None and marker.get("tool") == "inflatables":
+        return str(marker.get("command") or "")
+    for command, name, keys in _UNSIGNED:
+        data = _read_json(folder / name)
+        if data is not None and all(k in data for k in keys):
+            return command
+    return None
+
+
+def _is_ours(folder: Path) -> bool:
+    return owner(folder) is not None
 
 
 def _writable_dir(folder: Path, what: str) -> None:
@@ -85,17 +114,32 @@ def _existing_ancestor(path: Path, what: str) -> Path:
     return Path(".")
 
 
-def check_output_folder(out: str | Path, what: str = "--out") -> Path:
-    """Fail early (before any computation) unless ``out`` can be written and replaced."""
+def check_output_folder(
+    out: str | Path, what: str = "--out", command: str | None = None
+) -> Path:
+    """Fail early (before any computation) unless ``out`` can be written and replaced:
+    by the run of ``command`` (an inflatables command's name), a folder written by
+    another command is refused, so that its outputs are not replaced."""
     out = Path(out)
     if out.exists():
         if not out.is_dir():
             raise OutputError(f"{what} {out}: exists and is not a folder")
-        if any(p.name != JOURNAL for p in out.iterdir()) and not _is_ours(out):
-            raise OutputError(
-                f"{what} {out}: the folder exists, is not empty and was not written by "
-                "inflatables; choose a new folder or empty it"
-            )
+        if any(p.name != JOURNAL for p in out.iterdir()):
+            wrote = owner(out)
+            if wrote is None:
+                raise OutputError(
+                    f"{what} {out}: the folder exists, is not empty and was not written by "
+                    "inflatables; choose a new folder or empty it"
+                )
+            if command is not None and wrote and wrote != command:
+                listed = _manifest(out)
+                files = ", ".join(sorted(listed - {MARKER})[:4]) if listed else "its files"
+                raise OutputError(
+                    f"{what} {out}: holds the outputs of `inflatables {wrote}` ({files}"
+                    f"{', ...' if listed and len(listed) > 5 else ''}), which this "
+                    f"`inflatables {command}` run would replace; choose another folder, or "
+                    "remove them first"
+                )
         _writable_dir(out, f"{what} {out}")
         _writable_dir(out.parent, f"{what} {out}")
     else:
@@ -146,8 +190,9 @@ def _remove(path: Path) -> None:
 class Reservation:
     """A locked output folder for one run (see the module docstring)."""
 
-    def __init__(self, out: Path):
+    def __init__(self, out: Path, command: str | None = None):
         self.out = out
+        self.command = command  # signed into the outputs' inputs.json (see :meth:`publish`)
         self.kept: list[str] = []  # user files renamed because an output took their name
         self._fd: int | None = None
         self._made: list[Path] = []
@@ -267,6 +312,7 @@ class Reservation:
             interrupts.check()  # a run stopped by Ctrl-C or SIGTERM writes nothing
             tmp = self._stage()
             write(tmp)
+            self._sign(tmp)
             interrupts.check()
             self._publish(tmp)
             return self.out
@@ -282,11 +328,26 @@ class Reservation:
                 shutil.rmtree(tmp, ignore_errors=True)
             raise
 
+    def _sign(self, folder: Path) -> None:
+        """The outputs' ``inputs.json`` (the one ``write`` made, or a new one) names the
+        command and lists every file beside it (the manifest a later run replaces)."""
+        marker = _read_json(folder / MARKER) if (folder / MARKER).exists() else None
+        if marker is None:
+            from . import __version__
+
+            marker = {"tool": "inflatables", "version": __version__}
+        if self.command is not None:
+            marker["command"] = self.command
+        marker.pop("files", None)
+        marker["files"] = sorted(p.name for p in folder.iterdir() if p.name != MARKER)
+        (folder / MARKER).write_text(json.dumps(marker, indent=2))
+
     def _rescue(self, write: Callable[[Path], None]) -> Path | None:
         try:
             folder = Path(tempfile.mkdtemp(prefix=f"inflatables-{self.out.name}-"))
             folder.chmod(0o777 & ~_umask())
             write(folder)
+            self._sign(folder)
             return folder
         except OSError:
             return None
@@ -318,9 +379,10 @@ class Reservation:
         tmp.rmdir()
 
 
-def reserve(out: str | Path) -> Reservation:
-    """Check ``out`` (:func:`check_output_folder`) and lock it for this run."""
-    return Reservation(check_output_folder(out)).acquire()
+def reserve(out: str | Path, command: str | None = None) -> Reservation:
+    """Check ``out`` (:func:`check_output_folder`) and lock it for this run of ``command``
+    (the inflatables command's name, signed into the outputs; None: an API caller)."""
+    return Reservation(check_output_folder(out, command=command), command).acquire()
 
 
 def write_atomically(path: str | Path, data: str | bytes) -> Path:

@@ -259,7 +259,7 @@ class Curve:
 @dataclass(frozen=True, eq=False)
 class Experiment:
     """What every sweep of one curve shares. Plain data: the compression sweeps may run in
-    other processes, which receive it whole.
+    other processes, which inherit it when they are forked (:class:`Compressions`).
 
     solve : the equilibrium policy (method, force tolerance in N, FIRE fallback).
     closures : plate closures of the compression steps (mm).
@@ -538,9 +538,24 @@ def worker_init() -> None:
     threads.single_threaded()  # the sweeps share the cores: no threads within each
 
 
-def _compress_task(exp: Experiment, task: tuple[int, float, np.ndarray]) -> tuple[int, Sweep]:
+#: The experiment a forked sweep worker compresses on: inherited when the worker is forked
+#: (:func:`_sweep_worker_init`), before the inflation starts, never pickled, never changed
+#: by the process that inflates (a forked worker has its own copy of memory).
+_WORKER_EXPERIMENT: Experiment | None = None
+
+
+def _sweep_worker_init(exp: Experiment) -> None:
+    """Initialiser of a sweep worker: the experiment it inherited, and :func:`worker_init`."""
+    global _WORKER_EXPERIMENT
+    _WORKER_EXPERIMENT = exp
+    worker_init()
+
+
+def _compress_task(task: tuple[int, float, np.ndarray]) -> tuple[int, Sweep]:
+    """A sweep in a worker: the task carries only what changes from sweep to sweep."""
     i, pressure, x_inflated = task
-    return i, compress(exp, pressure, x_inflated)
+    assert _WORKER_EXPERIMENT is not None, "a sweep worker is made by Compressions"
+    return i, compress(_WORKER_EXPERIMENT, pressure, x_inflated)
 
 
 class Compressions:
@@ -584,7 +599,15 @@ class Compressions:
         self._threads = contextlib.ExitStack()
 
     def __enter__(self) -> Compressions:
-        if self.parallel:  # this process computes beside its workers: one thread too
+        if self.parallel:
+            # The workers are forked now, before the inflation starts: each inherits the
+            # experiment as it is (never pickled), and no change this process makes to it
+            # while it inflates (its terms' caches fill) can reach them. A task carries
+            # only an index, a pressure and a copy of the inflated state (:meth:`submit`).
+            ctx = multiprocessing.get_context("fork")
+            self.pool = ctx.Pool(self.workers, initializer=_sweep_worker_init,
+                                 initargs=(self.exp,))  # fmt: skip
+            # this process computes beside its workers: one thread too
             self._threads.enter_context(threads.limited())
         return self
 
@@ -600,14 +623,13 @@ class Compressions:
         self._threads.close()
 
     def submit(self, state: Inflated) -> None:
-        """Start (or queue) the sweep of the next inflated state."""
-        task = (len(self.tasks), state.pressure, state.x)
+        """Start (or queue) the sweep of the next inflated state: the task is its index,
+        its pressure and a copy of the state that nothing else references, so the pool's
+        task thread may pickle it whenever it likes (:mod:`inflatables.tasks`)."""
+        task = (len(self.tasks), float(state.pressure), np.array(state.x, copy=True))
         self.tasks.append(task)
         if self.parallel:
             with self.lock:
-                if self.pool is None:
-                    ctx = multiprocessing.get_context("fork")
-                    self.pool = ctx.Pool(self.workers, initializer=worker_init)
                 self.waiting.append(task)
                 self._hand_out()
 
@@ -620,9 +642,8 @@ class Compressions:
             self.waiting.remove(task)
             self.running += 1
             self.pending[task[0]] = self.pool.apply_async(
-                _compress_task, (self.exp, task), callback=self._finished,
-                error_callback=self._finished,
-            )  # fmt: skip
+                _compress_task, (task,), callback=self._finished, error_callback=self._finished
+            )
 
     def _finished(self, _result) -> None:
         """A sweep ended (the pool's result thread): its worker takes the next one."""

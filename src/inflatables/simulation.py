@@ -206,7 +206,8 @@ def simulate(
     proto.fit_window(particle.radius)  # the closure against this particle's size, up front
     from .output_folder import reserve
 
-    reservation = reserve(out) if out is not None else None  # checked and locked up front
+    # checked and locked up front
+    reservation = reserve(out, "simulate") if out is not None else None
     start = time.perf_counter()
     bar = _progress_bar(progress, trials * len(p) * (1 + len(proto.closures(particle.radius))))
     curves, meshes, built = [], [], []

@@ -37,6 +37,7 @@ from .geometry import TypeI, TypeII
 from .output_folder import write_atomically
 from .protocol import PressureLimitError, worker_init
 from .solvers import SolverOptions
+from .tasks import freeze, run_frozen
 
 #: The version of the results. Bump it with every change that can move a number a user
 #: sees (a default, a tolerance, a protocol detail, a solver change that lands elsewhere),
@@ -243,8 +244,9 @@ def run_study(
             try:
                 # the longest cases first, so that the last ones to finish are short
                 # and no worker idles long at the end (the results do not depend on it)
+                # each case pickled here as it is handed out (inflatables.tasks)
                 futures = {
-                    pool.submit(task or run_case, cases[i]): i
+                    pool.submit(run_frozen, freeze(task or run_case, cases[i])): i
                     for i in sorted(todo, key=lambda i: -_seconds(cases[i]))
                 }
                 for future in interrupts.as_completed(list(futures)):  # sees Ctrl-C, SIGTERM

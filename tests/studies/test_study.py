@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import pickle
 import subprocess
 import sys
 import time
@@ -262,9 +263,10 @@ class _RecordingPool(ProcessPoolExecutor):
         super().__init__(*args, **kwargs)
         self.submitted: list[str] = []
 
-    def submit(self, fn, case, *args, **kwargs):
+    def submit(self, fn, task, *args, **kwargs):
+        _, (case,) = pickle.loads(task)  # handed out frozen (inflatables.tasks)
         self.submitted.append(case.label)
-        return super().submit(fn, case, *args, **kwargs)
+        return super().submit(fn, task, *args, **kwargs)
 
 
 def test_an_executor_gets_the_longest_cases_first(tmp_path):

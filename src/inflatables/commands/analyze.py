@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 
 from .. import __version__
-from ..experiments import DataError
+from ..experiments import DataError, implausible_stiffness
 from ..forcedisp import analyse_files, summarise
 from ..io import write_table
 from ..output_folder import OutputError, OutputWriteError, reserve, write_marker
@@ -59,7 +59,7 @@ def run(args: argparse.Namespace) -> int:
         if not (args.window > 0):
             raise ValueError(f"--window {args.window!r} mm: must be > 0 mm")
         files = _files(args.paths)
-        reservation = reserve(args.out)
+        reservation = reserve(args.out, "analyze")
     except (DataError, ValueError, OutputError) as exc:
         print(f"inflatables analyze: error: {exc}; no results were written", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -103,6 +103,9 @@ def run(args: argparse.Namespace) -> int:
         except OutputWriteError as exc:
             print(f"inflatables analyze: error: {exc}", file=sys.stderr)
             return EXIT_FAILED
+    warning = implausible_stiffness(summary["k_N_per_mm"], "the measured k")
+    if warning:
+        print(f"inflatables analyze: warning: {warning}", file=sys.stderr)
     if not args.quiet:
         print("  p (kPa)  tests   k (N/mm)    std (N/mm)")
         for p, n, k, s in zip(summary["pressure_kPa"], summary["tests"], summary["k_N_per_mm"],

@@ -22,9 +22,10 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__
-from ..experiments import DataError, load_measured
+from ..experiments import DataError, implausible_stiffness, load_measured
 from ..geometry import GeometryError
 from ..inverse import (
+    MAX_MISFIT,
     CalibrationError,
     Setup,
     Target,
@@ -94,6 +95,11 @@ def add_args(p: argparse.ArgumentParser) -> None:
     )
     g.add_argument("--max-runs", type=number(low=2, integer=True), default=60,
                    help="forward runs before giving up (default 60)")  # fmt: skip
+    g.add_argument("--max-misfit", type=number(low=0.0, low_open=True), default=100 * MAX_MISFIT,
+                   metavar="PERCENT",
+                   help="the largest RMS relative error of the fitted k against the measured "
+                   f"k that is a result, in %% (default {100 * MAX_MISFIT:g}%%); a fit that "
+                   "ends further away is an error (exit 3) and writes nothing")  # fmt: skip
     g.add_argument("--jobs", type=number(low=1, integer=True), default=2,
                    help="processes for the forward runs (default 2)")  # fmt: skip
     g.add_argument("--out", required=True, help="output folder")
@@ -134,14 +140,18 @@ def run(args: argparse.Namespace) -> int:
                         label=Path(args.experiments).name)  # fmt: skip
         check_identifiable(setup, fit, parameter_kinds(args.law, len(setup.constants), fit,
                                                        particle))  # fmt: skip
-        reservation = reserve(args.out)
+        reservation = reserve(args.out, "calibrate")
     except (GeometryError, DataError, ValueError, OutputError) as exc:
         return fail(f"{exc}; nothing was written", EXIT_BAD_INPUT)
+    warning = implausible_stiffness(measured.k, f"the measured k of {args.experiments}")
+    if warning:
+        print(f"inflatables calibrate: warning: {warning}", file=sys.stderr)
     progress = None if args.quiet else (lambda line: print(line, file=sys.stderr, flush=True))
     with reservation:
         try:
             result = calibrate([target], setup, fit, args.relative_sigma, args.jobs,
-                               args.max_runs, progress=progress)  # fmt: skip
+                               args.max_runs, progress=progress,
+                               max_misfit=args.max_misfit / 100)  # fmt: skip
         except ValueError as exc:
             return fail(f"{exc}; nothing was written", EXIT_BAD_INPUT)
         except CalibrationError as exc:

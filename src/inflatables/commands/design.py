@@ -183,7 +183,7 @@ def run(args: argparse.Namespace) -> int:
         problem, verify = problem_from_args(args)
         out = Path(args.out)
         cache = check_cache_folder(args.cache or out.with_name(out.name + ".cache"))
-        reservation = reserve(out)
+        reservation = reserve(out, "design")
     except (DesignError, ValueError, OutputError) as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -168,7 +168,7 @@ def run(args: argparse.Namespace) -> int:
                      "channel_radius": "--channel-radius-mm"}  # fmt: skip
             name = str(exc).split(" = ")[0].split(":")[0]
             raise ValueError(f"{flags.get(name, name)}: {exc}") from None
-        reservation = reserve(args.out)
+        reservation = reserve(args.out, f"export {args.what}")
     except (GeometryError, ValueError, OutputError) as exc:
         return _fail(args.what, f"{exc}; nothing was written", EXIT_BAD_INPUT)
     result = None
@@ -240,7 +240,7 @@ def _run_inp(args: argparse.Namespace) -> int:
         values = [p for p in values if p > 0] or values[:1]
         if len(values) != 1:
             raise ValueError(f"--pressure {args.pressure}: give one pressure with a unit")
-        reservation = reserve(args.out)
+        reservation = reserve(args.out, f"export {args.what}")
     except (GeometryError, ValueError, OutputError) as exc:
         return _fail(args.what, f"{exc}; nothing was written", EXIT_BAD_INPUT)
     expected: dict = {}
@@ -290,7 +290,7 @@ def _run_moulds(args: argparse.Namespace) -> int:
                 Inlet(options.inlet_radius).check(spec)
             except ValueError as exc:
                 raise ValueError(f"--inlet-hole-mm: {exc}") from None
-        reservation = reserve(args.out)
+        reservation = reserve(args.out, f"export {args.what}")
     except (GeometryError, ValueError, OutputError) as exc:
         return _fail(args.what, f"{exc}; nothing was written", EXIT_BAD_INPUT)
     summary: dict = {}

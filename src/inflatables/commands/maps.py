@@ -35,7 +35,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         surrogate = load_atlas(args.particle, None if args.atlas is None else Path(args.atlas))
         out = Path(args.out)
-        reservation = reserve(out)
+        reservation = reserve(out, "maps")
     except (DesignError, OutputError) as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

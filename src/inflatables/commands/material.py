@@ -108,7 +108,7 @@ def run(args: argparse.Namespace) -> int:
         data = _data(args.data)
         fit_names = None if args.fit is None else tuple(n.strip() for n in args.fit.split(","))
         fixed = _fixed(args.fix, args.law)
-        reservation = reserve(args.out)
+        reservation = reserve(args.out, "material fit")
     except (TestDataError, ValueError, OutputError) as exc:
         print(f"inflatables material fit: error: {exc}; nothing was written", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -585,7 +585,7 @@ def run(args: argparse.Namespace) -> int:
         size = estimate(spec, model.mesh_options.order, args.mesh_size,
                         len(set(pressures) | {0.0}), len(closures), args.trials, jobs)  # fmt: skip
         check(size, args.force)
-        reservation = reserve(args.out)
+        reservation = reserve(args.out, "simulate")
     except (GeometryError, ValueError, OutputError) as exc:
         return _fail(str(exc), EXIT_BAD_INPUT)
     if not args.quiet:

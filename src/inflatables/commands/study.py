@@ -108,7 +108,7 @@ def run_named(study: Study, args: argparse.Namespace, prog: str) -> int:
         cases, bands = _with_material(cases, args)
         out = Path(args.out)
         cache = check_cache_folder(args.cache or out.with_name(out.name + ".cache"))
-        reservation = reserve(out)
+        reservation = reserve(out, "study")
     except (ValueError, OutputError, DataError) as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -161,7 +161,7 @@ def run(args: argparse.Namespace) -> int:
         sweep = _sweep(args)
         out = Path(args.out)
         cache = check_cache_folder(args.cache or out.with_name(out.name + ".cache"))
-        reservation = reserve(out)
+        reservation = reserve(out, "sweep")
     except (ValueError, OutputError) as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
