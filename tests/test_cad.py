@@ -65,6 +65,10 @@ def test_the_inlet_bore_and_the_pillar_channels_remove_their_volume(tmp_path):
         Inlet(7.0).check(disc)
     with pytest.raises(ValueError, match="channel_radius = 4 mm"):
         Inlet(1.0, 2, 4.0).check(disc)
+    with pytest.raises(ValueError, match=r"channels = 0: a type II inlet .* allowed 1 <= "
+                       "channels <= 12"):  # fmt: skip  (issue 29: a bore that reaches nothing)
+        Inlet(1.0).check(disc)
+    Inlet(1.0).check(disc, blind=True)  # a mould's pin: the channels are bored afterwards
 
 
 def test_export_cad_from_the_command_line(tmp_path, capsys):

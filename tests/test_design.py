@@ -36,13 +36,31 @@ def test_targets_parse_every_form_with_units():
     t = parse_target("k_over_k0@1psi=1.3+-0.03")
     assert (t.quantity, t.low, t.high) == ("k_over_k0", pytest.approx(1.27), pytest.approx(1.33))
     assert t.pressure_kpa == pytest.approx(6.894757, rel=1e-6)
-    assert t.key == "k_over_k0@6.895kPa"
+    assert t.key == "k_over_k0@1psi"
     r = parse_target("R_over_R0@0.4psi>=1.05")
     assert (r.low, r.high) == (1.05, math.inf) and r.met(1.06) and not r.met(1.04)
     k = parse_target("k0_N_per_mm=0.1:0.2")
     assert (k.pressure_kpa, k.low, k.high) == (None, 0.1, 0.2)
     assert parse_target("k_N_per_mm@3kPa<=0.5").high == 0.5
     assert k.miss(0.25) == pytest.approx(0.05) and k.miss(0.15) == 0.0
+    assert parse_target("R_mm@6.894757kPa>=20").key == "R_mm@6.894757kPa"  # the user's unit
+
+
+def test_two_bounds_on_one_quantity_are_one_target():
+    """Issue 29: ``>=0.8`` and ``<=1.2`` on k/k0 at 1 psi (however the pressure is written)
+    are the interval 0.8-1.2, one column; bounds that leave no value are refused."""
+    from inflatables.design import merge_targets
+
+    both = merge_targets([parse_target("k_over_k0@1psi>=0.8"), parse_target("k0_N_per_mm=0.1:0.2"),
+                          parse_target("k_over_k0@6.894757kPa<=1.2")])  # fmt: skip
+    assert [t.key for t in both] == ["k_over_k0@1psi", "k0_N_per_mm"]
+    assert (both[0].low, both[0].high) == (0.8, 1.2) and both[0].met(1.0)
+    assert not both[0].met(1.25) and not both[0].met(0.75)
+    assert both[0].text == "k_over_k0@1psi>=0.8 and k_over_k0@6.894757kPa<=1.2"
+    assert len(merge_targets([parse_target("k_over_k0@1psi>=0.8"),
+                              parse_target("k_over_k0@0.5psi<=1.2")])) == 2  # fmt: skip
+    with pytest.raises(DesignError, match="contradict: no k_over_k0 meets both"):
+        merge_targets([parse_target("k_over_k0@1psi>=1.3"), parse_target("k_over_k0@1psi<=1.2")])
 
 
 @pytest.mark.parametrize("expr, message", [
@@ -126,8 +144,8 @@ def test_an_unreachable_target_ranks_the_closest_design_first():
     s = _known_surrogate()  # k/k0 at 1 psi reaches at most 1 + 0.2 - 0.06 = 1.14
     problem = Problem(s, "I", [parse_target("k_over_k0@1psi=1.5+-0.01")])
     best = search(problem, n=1)[0]
-    assert best.predicted["k_over_k0@6.895kPa"] == pytest.approx(1.14, abs=0.01)
-    assert not problem.targets[0].met(best.predicted["k_over_k0@6.895kPa"])
+    assert best.predicted["k_over_k0@1psi"] == pytest.approx(1.14, abs=0.01)
+    assert not problem.targets[0].met(best.predicted["k_over_k0@1psi"])
 
 
 def test_fabrication_and_fixes_that_leave_no_wall_are_refused_with_the_ranges():
@@ -206,11 +224,11 @@ def test_design_verifies_on_the_shipped_atlas_and_writes_the_contract(tmp_path, 
     rows = list(csv.DictReader((out / "candidates.csv").open()))
     assert len(rows) == 5 and [r["rank"] for r in rows] == ["1", "2", "3", "4", "5"]
     for column in ("r_over_t", "R_over_t", "H_over_t", "t_mm", "R_mm", "H_mm", "r_mm",
-                   "predicted:k_over_k0@6.895kPa", "predicted_std:k0_N_per_mm",
-                   "verified:k_over_k0@6.895kPa", "meets_targets"):  # fmt: skip
+                   "predicted:k_over_k0@1psi", "predicted_std:k0_N_per_mm",
+                   "verified:k_over_k0@1psi", "meets_targets"):  # fmt: skip
         assert column in rows[0]
     best = rows[0]
-    for q in ("k_over_k0@6.895kPa", "k0_N_per_mm"):
+    for q in ("k_over_k0@1psi", "k0_N_per_mm"):
         predicted, std = float(best[f"predicted:{q}"]), float(best[f"predicted_std:{q}"])
         assert abs(float(best[f"verified:{q}"]) - predicted) <= 3 * std
     assert best["meets_targets"] == "true" and rows[1]["verified:k0_N_per_mm"] == ""
@@ -261,3 +279,28 @@ def test_a_targets_file_gives_the_question(tmp_path, capsys):
     assert all(float(r["R_mm"]) == pytest.approx(24.0) for r in rows)
     assert "Ra_mm" in rows[0] and rows[0]["verified:k0_N_per_mm"] == ""
     assert "searched the atlas" in capsys.readouterr().out
+
+
+def test_a_fixed_wall_outside_what_can_be_moulded_is_refused():
+    """Issue 29: ``--fix t=0.1`` kept a 0.1 mm wall below the 1 mm minimum silently."""
+    s = _known_surrogate()
+    targets = [parse_target("k0_N_per_mm=0.01:0.2")]
+    with pytest.raises(DesignError, match=r"--fix t=0.1: a 0.1 mm wall is outside the walls "
+                       r"that can be moulded, 1 to 4 mm \(--min-wall-mm"):  # fmt: skip
+        Problem(s, "I", targets, parse_fixes("t=0.1", "I"))
+    with pytest.raises(DesignError, match="--fix t=5"):
+        Problem(s, "I", targets, parse_fixes("t=5", "I"))
+    thin = Problem(s, "I", targets, parse_fixes("t=0.1", "I"), fabrication=Fabrication(0.05))
+    assert thin.t_range == (0.1, 0.1)
+
+
+def test_design_with_two_bounds_on_one_quantity_writes_one_column(tmp_path, capsys):
+    """Issue 29: a traceback in write_table (two columns of one name); now one target."""
+    out = tmp_path / "d"
+    code = main(["design", "--particle", "I", "--target", "k_over_k0@1psi>=0.8", "--target",
+                 "k_over_k0@1psi<=1.2", "--verify", "0", "--quiet", "--out", str(out)])
+    assert code == 0, capsys.readouterr().err
+    header = (out / "candidates.csv").read_text().splitlines()[0].split(",")
+    assert header.count("predicted:k_over_k0@1psi") == 1
+    rows = list(csv.DictReader((out / "candidates.csv").open()))
+    assert all(0.8 <= float(r["predicted:k_over_k0@1psi"]) <= 1.2 for r in rows[:1])

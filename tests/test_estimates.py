@@ -38,3 +38,21 @@ def test_the_paper_curve_is_minutes_and_the_quick_type_ii_study_a_few():
 
     quick = sum(estimate_case(c).seconds for c in type_ii_paper(quick=True))
     assert quick / 2 < 300  # --jobs 2: a few minutes (measured 4 min with --jobs 1)
+
+
+def test_the_estimate_says_when_the_kernels_must_be_compiled_first(tmp_path, monkeypatch):
+    """Issue 29: the first run after installing said 3 s and took 15 s (Numba compiling).
+    On an empty cache the estimate adds the compile time and says why; on a cache that
+    holds the model's kernels it adds nothing."""
+    from inflatables.estimates import COMPILE, compile_seconds, estimate
+    from inflatables.geometry import TypeI
+
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    assert compile_seconds(2) == COMPILE[2][0] and compile_seconds(1) == COMPILE[1][0]
+    text = estimate(TypeI(), 2, 2.0, 3, 6).text()
+    assert "plus about 17 s to compile the kernels (the first run after installing" in text
+    kept = tmp_path / "terms_0123"
+    kept.mkdir()
+    (kept / "hyperelastic._points-70.py311.nbi").write_bytes(b"")
+    assert compile_seconds(2) == 0.0 and compile_seconds(1) == COMPILE[1][0]
+    assert "compile" not in estimate(TypeI(), 2, 2.0, 3, 6).text()

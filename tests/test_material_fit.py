@@ -90,3 +90,22 @@ def test_malformed_test_data_are_refused(tmp_path, text, match):
         read_test_data(f)
     with pytest.raises(TestDataError, match="not found"):
         read_test_data(tmp_path / "missing.csv")
+
+
+def test_a_fit_worse_than_a_constant_is_not_a_result_and_an_offset_is_flagged():
+    """Issue 29: stress falling from 60 kPa at stretch 1 was fitted with R^2 = -1.67 and
+    called stable. Now the offset at stretch 1 is flagged before the fit and R^2 < 0 is an
+    error; clean data give neither."""
+    from inflatables.material_fit import data_warnings, fit_problems
+
+    lam = np.linspace(1.0, 3.0, 15)
+    falling = TestData("uniaxial", lam, (60.0 - 20.0 * (lam - 1.0)) * 1e-3, "falling.csv")
+    (warning,) = data_warnings([falling])
+    assert "falling.csv (uniaxial): the stress at stretch 1 is 60 kPa, 100% of the largest" \
+        in warning
+    errors, _ = fit_problems(fit_material("yeoh", [falling]))
+    assert len(errors) == 1 and "worse than a constant stress" in errors[0]
+    assert "R^2 = -1." in errors[0]
+    clean = synthetic("yeoh", (0.0145, 0.0001, 0.0))
+    assert data_warnings(clean) == []
+    assert fit_problems(fit_material("yeoh", clean)) == ([], [])

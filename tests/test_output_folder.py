@@ -187,10 +187,11 @@ def test_check_names_the_problem():
         output_folder.check_output_folder(Path(__file__))
 
 
-def _start_long_run(out: Path, env: dict | None = None, after: float = 3.0) -> subprocess.Popen:
-    args = [sys.executable, "-m", "inflatables.cli", "simulate", "--model", "yeoh",
-            "--mesh-size", "2", "--pressures", "0:1:11psi", "--jobs", "2", "--no-vtu",
-            "--quiet", "--out", str(out)]  # fmt: skip
+def _start_long_run(out: Path, env: dict | None = None, after: float = 3.0,
+                    command: list[str] | None = None) -> subprocess.Popen:  # fmt: skip
+    args = [sys.executable, "-m", "inflatables.cli", *(command or [
+        "simulate", "--model", "yeoh", "--mesh-size", "2", "--pressures", "0:1:11psi",
+        "--jobs", "2", "--no-vtu"]), "--quiet", "--out", str(out)]  # fmt: skip
     proc = subprocess.Popen(args, stderr=subprocess.PIPE, text=True,
                             env=None if env is None else {**os.environ, **env})  # fmt: skip
     lock = out.parent / f".{out.name}.lock"
@@ -221,10 +222,29 @@ def test_sigterm_ends_a_run_cleanly(tmp_path, when):
     assert proc.poll() is None, "the run ended before the signal: make it longer"
     proc.send_signal(signal.SIGTERM)
     sent = time.time()
-    assert proc.wait(60) == 130 and "interrupted" in proc.stderr.read()
-    assert time.time() - sent < 20, "the run took too long to stop"
+    assert proc.wait(90) == 130 and "interrupted" in proc.stderr.read()
+    # within seconds on an idle machine (1-3 s measured, 8 s while Numba compiles); the
+    # limits leave room for a loaded one (20.8 s was seen while compiling, issue 29)
+    assert time.time() - sent < (60 if when == "compiling" else 30), "too long to stop"
     time.sleep(0.5)
     assert os.listdir(run) == [] and _workers_of(out) == []
+
+
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT])
+def test_an_export_of_moulds_stops_cleanly_on_a_signal(tmp_path, signum):
+    """Issue 29: ``export moulds`` died at once on SIGTERM (exit 143, its lock and
+    temporary folder left: gmsh had replaced the handlers) and took 25 s on SIGINT. Now it
+    exits 130 within seconds and leaves nothing (0.3-0.8 s measured on an idle machine)."""
+    run = tmp_path / "run"
+    run.mkdir()
+    out = run / "moulds"
+    proc = _start_long_run(out, after=1.5, command=["export", "moulds", "--particle", "I"])
+    assert proc.poll() is None, "the export ended before the signal"
+    proc.send_signal(signum)
+    sent = time.time()
+    assert proc.wait(90) == 130 and "interrupted" in proc.stderr.read()
+    assert time.time() - sent < 30, "too long to stop"
+    assert os.listdir(run) == []
 
 
 def test_a_killed_run_leaves_no_workers_and_the_folder_usable(tmp_path):

@@ -44,8 +44,10 @@ class Inlet:
     channels: int = 0
     channel_radius: float = 0.0
 
-    def check(self, spec: TypeI | TypeII) -> None:
-        """ValueError naming the parameter unless the features fit ``spec``."""
+    def check(self, spec: TypeI | TypeII, blind: bool = False) -> None:
+        """ValueError naming the parameter unless the features fit ``spec``. A type II
+        inlet without channels ends inside the pillar and reaches nothing: refused
+        unless ``blind`` (a mould's inlet pin, whose channels are bored afterwards)."""
         r, n, rc = self.inlet_radius, self.channels, self.channel_radius
         if not (math.isfinite(r) and r >= 0):
             raise ValueError(f"inlet_radius = {r!r} mm: allowed a length >= 0 mm (0: none)")
@@ -62,6 +64,13 @@ class Inlet:
             raise ValueError("channels: only a type II particle has a pillar to bore")
         if n and r == 0:
             raise ValueError("channels: the pillar channels need an inlet (inlet_radius > 0)")
+        if inner is not None and r > 0 and n == 0 and not blind:
+            raise ValueError(
+                "channels = 0: a type II inlet runs down the pillar to the mid-plane and "
+                "reaches the cavity only through channels (the paper: \"the central pillar "
+                "in type II particles has channels connecting the inlet tube to the outer "
+                "cavity\"); allowed 1 <= channels <= 12 with an inlet"
+            )
         cap = getattr(spec, "cap", spec.thickness)
         half_cavity = spec.height / 2 - cap
         if n and not (0 < rc < half_cavity):

@@ -2,7 +2,9 @@
 
 Exit codes (:mod:`inflatables.commands`): 0 success, 2 bad input (parameter out of range,
 unreadable option), 3 the simulation could not produce a result (a pressure the particle
-cannot hold, a minimiser that did not converge, a meshing failure).
+cannot hold, a minimiser that did not converge, a meshing failure, a calibration that does
+not reach its data), 4 a negative answer written out (``design``: no design meets the
+targets), 130 interrupted (Ctrl-C or SIGTERM; nothing written).
 """
 
 from __future__ import annotations

@@ -34,7 +34,7 @@ import math
 import re
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -93,13 +93,25 @@ class Target:
     low: float
     high: float
     text: str
+    #: the pressure as the user wrote it (``1psi``), for the column names; None: in kPa
+    pressure_text: str | None = None
 
     @property
     def key(self) -> str:
-        """The column name: ``k_over_k0@6.895kPa``, ``k0_N_per_mm``."""
+        """The column name, in the user's unit: ``k_over_k0@1psi``, ``k0_N_per_mm``
+        (``k_over_k0@6.895kPa`` where no text is kept)."""
         if self.pressure_kpa is None:
             return self.quantity
-        return f"{self.quantity}@{self.pressure_kpa:.4g}kPa"
+        return f"{self.quantity}@{self.pressure_text or f'{self.pressure_kpa:.4g}kPa'}"
+
+    def same_quantity(self, other: Target) -> bool:
+        """The same quantity at the same pressure (however its unit was written: to 1e-6,
+        the digits a pressure is written with)."""
+        if self.quantity != other.quantity:
+            return False
+        if self.pressure_kpa is None or other.pressure_kpa is None:
+            return self.pressure_kpa is None and other.pressure_kpa is None
+        return math.isclose(self.pressure_kpa, other.pressure_kpa, rel_tol=1e-6)
 
     def met(self, value: float) -> bool:
         return bool(np.isfinite(value) and self.low <= value <= self.high)
@@ -166,7 +178,29 @@ def parse_target(expr: str) -> Target:
         if not tol > 0:
             raise DesignError(f"target {expr!r}: the tolerance must be > 0")
         low, high = value - tol, value + tol
-    return Target(q, pressure, low, high, expr.strip())
+    label = None if m["p"] is None else f"{m['p']}{m['u']}"
+    return Target(q, pressure, low, high, expr.strip(), label)
+
+
+def merge_targets(targets: Sequence[Target]) -> list[Target]:
+    """One target per quantity and pressure: two bounds on one quantity
+    (``k_over_k0@1psi>=0.8`` and ``k_over_k0@1psi<=1.2``) become their intersection, in
+    the place of the first; DesignError if they leave no value."""
+    merged: list[Target] = []
+    for t in targets:
+        for i, kept in enumerate(merged):
+            if kept.same_quantity(t):
+                low, high = max(kept.low, t.low), min(kept.high, t.high)
+                if not low <= high:
+                    raise DesignError(
+                        f"targets {kept.text!r} and {t.text!r} contradict: no {t.quantity} "
+                        "meets both"
+                    )
+                merged[i] = replace(kept, low=low, high=high, text=f"{kept.text} and {t.text}")
+                break
+        else:
+            merged.append(t)
+    return merged
 
 
 # -- the design question ----------------------------------------------------------------------
@@ -248,7 +282,7 @@ class Problem:
                  fabrication: Fabrication | None = None):  # fmt: skip
         if not targets:
             raise DesignError("no targets: give at least one --target")
-        self.surrogate, self.kind, self.targets = surrogate, kind, list(targets)
+        self.surrogate, self.kind, self.targets = surrogate, kind, merge_targets(targets)
         self.fab = fabrication or Fabrication()
         fixes = dict(fixes or {})
         self.pressures = surrogate.pressures
@@ -278,6 +312,12 @@ class Problem:
         self.fixed_ratios = {n: fixes[n] for n in RATIOS[kind] if n in fixes}
         self.fixed_lengths = {LENGTHS[n]: v for n, v in fixes.items() if n in LENGTHS}
         if "t" in fixes:
+            if not self.fab.min_wall <= fixes["t"] <= self.fab.max_wall:
+                raise DesignError(
+                    f"--fix t={fixes['t']:g}: a {fixes['t']:g} mm wall is outside the walls "
+                    f"that can be moulded, {self.fab.min_wall:g} to {self.fab.max_wall:g} mm "
+                    "(--min-wall-mm, --max-wall-mm)"
+                )
             t_lo = t_hi = fixes["t"]
         for ratio, length in self.fixed_lengths.items():  # ratio = length / t in the box
             lo, hi = box[ratio]
@@ -527,11 +567,56 @@ def load_atlas(kind: str, folder: Path | None = None) -> Surrogate:
     try:
         surrogate = Surrogate.load(path)
     except ValueError as exc:
-        raise DesignError(str(exc)) from None
+        raise DesignError(f"atlas {folder}: {exc}") from None
     found = surrogate.info.get("particle")
     if found != kind:
         raise DesignError(f"atlas {folder}: made for type {found} particles, not type {kind}")
+    surrogate.error_floor = _cross_validated_error(folder, surrogate)
     return surrogate
+
+
+#: An atlas of fewer designs than this is too small to trust (:func:`atlas_warning`); the
+#: shipped ones hold 384 (type I) and 468 (type II).
+MIN_ATLAS_DESIGNS = 32
+
+
+def _cross_validated_error(folder: Path, surrogate: Surrogate) -> dict[str, float]:
+    """The atlas's k-fold RMS error per quantity: its ``cross_validation.csv`` (written
+    by ``inflatables sweep``), or measured now for an atlas without one (5-fold; seconds
+    for an atlas small enough to need it, skipped above 128 designs)."""
+    import csv
+
+    path = folder / "cross_validation.csv"
+    if path.is_file():
+        try:
+            with open(path, newline="") as fh:
+                rows = list(csv.DictReader(fh))
+            out = {r["quantity"]: float(r["rms"]) for r in rows}
+        except (OSError, KeyError, TypeError, ValueError):
+            raise DesignError(f"atlas {folder}: cross_validation.csv is not readable") from None
+        if not all(math.isfinite(v) and v >= 0 for v in out.values()):
+            raise DesignError(f"atlas {folder}: cross_validation.csv holds an RMS error that "
+                              "is not a finite number >= 0")  # fmt: skip
+        return out
+    if len(surrogate.x) > 128:
+        return {}
+    return {q: e["rms"] for q, e in surrogate.cross_validate(5).items()}
+
+
+def atlas_warning(surrogate: Surrogate, folder: Path | None = None) -> str | None:
+    """A warning for an atlas too small to trust (fewer than :data:`MIN_ATLAS_DESIGNS`
+    designs), naming its largest cross-validated error of k/k0; None otherwise."""
+    n = len(surrogate.x)
+    if n >= MIN_ATLAS_DESIGNS:
+        return None
+    where = f"atlas {folder}" if folder is not None else "the atlas"
+    ratios = {q: e for q, e in surrogate.error_floor.items() if q.startswith("k_over_k0@")}
+    worst = max(ratios.items(), key=lambda item: item[1], default=None)
+    said = (f"; its cross-validated RMS error of {worst[0]} kPa is {worst[1]:.3g}, and "
+            "every band is widened to at least that error" if worst else "")
+    return (f"{where} holds only {n} designs, too few to trust (at least "
+            f"{MIN_ATLAS_DESIGNS}; the shipped atlases hold 384 and 468){said}; sweep more "
+            "designs (inflatables sweep --n)")
 
 
 def atlas_model(surrogate: Surrogate):

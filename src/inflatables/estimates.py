@@ -40,13 +40,45 @@ class Estimate:
     equilibria: int
     memory_mb: float
     seconds: float
+    #: Numba compiling the model's kernels first (the first run after installing), s
+    compile_seconds: float = 0.0
 
     def text(self) -> str:
+        compiling = (f", plus about {duration(self.compile_seconds)} to compile the kernels "
+                     "(the first run after installing; later runs read them from Numba's "
+                     "cache)" if self.compile_seconds else "")  # fmt: skip
         return (
             f"about {self.nodes} nodes ({self.dofs} DOFs), {self.equilibria} equilibria, "
             f"{self.memory_mb:.0f} MB of memory and {duration(self.seconds)} on this machine's "
-            "cores"
+            f"cores{compiling}"
         )
+
+
+#: Numba compiling a model's kernels on a cold cache (s; the first run after installing,
+#: measured on 2 cores: the 2 mm Yeoh curve 23.9 s cold against 6.7 s warm, the springs
+#: quickstart 11.5 s against 6.4 s), by element order (2: continuum, 1: springs), and the
+#: kernel module whose cached index tells whether they are compiled.
+COMPILE = {2: (17.0, "terms", "hyperelastic"), 1: (5.0, "terms", "springs")}
+
+
+def compile_seconds(order: int) -> float:
+    """The time Numba will take to compile the kernels of a model on ``order``-node
+    elements before it runs: 0 where its cache holds them (``cache=True``: in the
+    package's ``__pycache__``, the user's ``~/.cache/numba``, or ``NUMBA_CACHE_DIR``)."""
+    from pathlib import Path
+
+    seconds, folder, stem = COMPILE[order]
+    pattern = f"{stem}.*.nbi"
+    custom = os.environ.get("NUMBA_CACHE_DIR")
+    if custom:
+        places = [Path(custom)]
+    else:
+        places = [Path(__file__).parent / folder / "__pycache__",
+                  Path.home() / ".cache" / "numba"]  # fmt: skip
+    for place in places:
+        if place.is_dir() and next(place.rglob(pattern), None) is not None:
+            return 0.0
+    return seconds
 
 
 def duration(seconds: float) -> str:
@@ -93,7 +125,8 @@ def estimate(particle: TypeI | TypeII, order: int, mesh_size: float, pressures: 
     equilibria = trials * pressures * (1 + closures)
     per = c_t * (n / 1000) ** 1.3
     seconds = trials * per * (pressures + pressures * closures / parallel)
-    return Estimate(n, 3 * n, equilibria, 150 + parallel * c_m * n ** (4 / 3), seconds)
+    return Estimate(n, 3 * n, equilibria, 150 + parallel * c_m * n ** (4 / 3), seconds,
+                    compile_seconds(order))  # fmt: skip
 
 
 def estimate_case(case) -> Estimate:

@@ -353,6 +353,48 @@ def fit_material(
     )  # fmt: skip
 
 
+#: R^2 of a load case below which the fit is worth a warning; below 0 the law is worse
+#: than a constant stress and the fit is not a result (:func:`fit_problems`).
+POOR_R_SQUARED = 0.9
+#: |stress| at stretch 1 above this fraction of the largest |stress| is flagged.
+OFFSET_FRACTION = 0.05
+
+
+def data_warnings(data: list[TestData]) -> list[str]:
+    """What looks wrong in test data before any fit: a stress at stretch 1 (an unloaded
+    specimen carries none) above :data:`OFFSET_FRACTION` of the largest stress."""
+    out = []
+    for d in data:
+        at_rest = np.abs(d.stretch - 1.0) < 1e-9
+        peak = float(np.max(np.abs(d.stress)))
+        if at_rest.any() and peak > 0:
+            offset = float(np.max(np.abs(d.stress[at_rest])))
+            if offset > OFFSET_FRACTION * peak:
+                out.append(
+                    f"{d.source or 'test data'} ({d.mode}): the stress at stretch 1 is "
+                    f"{offset * 1e3:.4g} kPa, {offset / peak:.0%} of the largest; an unloaded "
+                    "specimen carries none (an offset, a preload, or stretch and stress "
+                    "columns in other units than their headers say?)"
+                )
+    return out
+
+
+def fit_problems(result: MaterialFit) -> tuple[list[str], list[str]]:
+    """(errors, warnings) about a fit's quality: a load case with R^2 < 0 (the law is
+    worse than a constant stress there: not a result), or below :data:`POOR_R_SQUARED`."""
+    errors, warnings = [], []
+    for c in result.cases:
+        text = (f"the {result.law} fit to the {c.mode} data has R^2 = {c.r_squared:.3g} "
+                f"(RMS error {c.rms_error * 1e3:.4g} kPa)")  # fmt: skip
+        if c.r_squared < 0:
+            errors.append(text + ": worse than a constant stress; the law cannot follow "
+                          "these data (do they rise with stretch, in the unit the header "
+                          "says?)")  # fmt: skip
+        elif c.r_squared < POOR_R_SQUARED:
+            warnings.append(text + f", below {POOR_R_SQUARED:g}: a poor fit")
+    return errors, warnings
+
+
 def _small_strain_guess(data: list[TestData]) -> float:
     """A shear modulus (MPa) to start from: the neo-Hookean one fitted to all points."""
     g = np.concatenate([nominal_stress("neo-hookean", (0.5,), d.mode, d.stretch) for d in data])

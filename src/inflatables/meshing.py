@@ -60,6 +60,10 @@ def gmsh_session():
         raise MeshingError("gmsh is already initialised by the caller; finalise it first")
     handlers = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
     gmsh.initialize(readConfigFiles=False, interruptible=False)
+    # gmsh's initialize replaces the handlers in C (SIGTERM then kills the process at once,
+    # leaving its output folder's lock and temporaries): put ours back for the session, so
+    # that Ctrl-C and SIGTERM are a request the run honours (inflatables.interrupts)
+    _restore(handlers)
     try:
         gmsh.option.setNumber("General.Terminal", 0)
         gmsh.option.setNumber("General.Verbosity", 1)
@@ -68,11 +72,15 @@ def gmsh_session():
         yield gmsh
     finally:
         gmsh.finalize()
-        for sig, handler in handlers.items():  # gmsh resets them in C; put ours back
-            try:
-                signal.signal(sig, handler if handler is not None else signal.SIG_DFL)
-            except ValueError:  # not the main thread: signals are not ours to set
-                pass
+        _restore(handlers)  # gmsh resets them in C; put ours back
+
+
+def _restore(handlers: dict) -> None:
+    for sig, handler in handlers.items():
+        try:
+            signal.signal(sig, handler if handler is not None else signal.SIG_DFL)
+        except ValueError:  # not the main thread: signals are not ours to set
+            pass
 
 
 # -- 1. the builder ---------------------------------------------------------------------

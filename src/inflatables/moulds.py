@@ -37,6 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import interrupts
 from .cad import _surface, is_watertight, self_intersections, write_stl
 from .geometry import RevolvedProfile, TypeI, TypeII
 from .meshing import MeshingError, _profile_face, gmsh_session
@@ -237,6 +238,7 @@ def export_moulds(spec: TypeI | TypeII, folder: Path, options: MouldOptions = Mo
         gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 24)
         gmsh.model.mesh.generate(2)
         for name, tag in tags.items():
+            interrupts.check()  # Ctrl-C or SIGTERM: stop between parts
             nodes, tri = _surface(gmsh.model, tag)
             used = np.unique(tri)
             index = np.full(len(nodes), -1)

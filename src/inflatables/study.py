@@ -77,6 +77,18 @@ class Case:
     def tag(self, name: str, default: str | float | None = None) -> str | float | None:
         return dict(self.tags).get(name, default)
 
+    def mesh_problem(self) -> str | None:
+        """Why this particle cannot be meshed at the case's mesh size (too coarse for its
+        wall or height, too fine), or None: checked without meshing."""
+        from .meshing import check_mesh_options
+
+        try:
+            check_mesh_options(self.particle, self.mesh_size, self.seed,
+                               *self.model.mesh_options)  # fmt: skip
+        except ValueError as exc:
+            return str(exc)
+        return None
+
     def key(self) -> str:
         """Hash of the inputs and the results schema (not of the package version: a
         release that moves no number keeps its cache)."""
@@ -96,13 +108,18 @@ def run_case(case: Case, jobs: int = 1) -> dict:
     compression sweeps; its numbers do not depend on them).
 
     A case that cannot produce a result (a minimiser that does not converge, a mesh gmsh
-    cannot make) returns ``{"failed": message, ...}``: never numbers. Failures are as
+    cannot make, a mesh size the particle cannot be meshed at) returns
+    ``{"failed": message, ...}``: never numbers. Failures are as
     deterministic as results, so they are cached too.
     """
     from .meshing import MeshingError
     from .solvers import ConvergenceError
 
     start = time.perf_counter()
+    problem = case.mesh_problem()  # a design a sweep's mesh cannot mesh fails, with why
+    if problem is not None:
+        return {"inputs": case.inputs(), "label": case.label,
+                "failed": f"cannot be meshed: {problem}", "wall_time_s": 0.0}  # fmt: skip
     try:
         return _run_case(case, start, jobs)
     except (ConvergenceError, PressureLimitError, MeshingError) as exc:

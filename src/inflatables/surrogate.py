@@ -64,6 +64,10 @@ NEAR_LIMIT_DESIGNS = 10
 #: Bump when the regression changes (kernel, hyperparameter bounds, restarts, the
 #: k-fold split): it keys :meth:`Surrogate.fit_cached`'s files with the training data.
 FIT_VERSION = 1
+#: The open range of each quantity's values a particle can have (:meth:`Surrogate.check`;
+#: p_max: >= 0 kPa): wider by far than any design's, narrow enough to catch a corrupt file.
+VALUE_RANGES = {"k0_over_t": (0.0, 1e3), "k_over_k0": (0.0, 100.0),
+                "R_over_R0": (0.0, 10.0), "p_max": (0.0, math.inf)}  # fmt: skip
 
 
 def _kernel(dim: int):
@@ -124,12 +128,50 @@ class Surrogate:
     #: quantity -> extra std (its units) of a design at its last pressure held
     #: (:meth:`calibrate_near_limit`; module doc); empty: none
     near_limit: dict[str, float] = field(default_factory=dict)
+    #: quantity -> the smallest std :meth:`predict` gives (its units; k0_over_t relative):
+    #: an atlas's own k-fold RMS error (:func:`~inflatables.design.load_atlas` sets it),
+    #: so that no band is narrower than the error the atlas was measured to make
+    error_floor: dict[str, float] = field(default_factory=dict)
     _models: dict = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
         if self.recipe not in LOG_TARGETS:
             raise ValueError(f"surrogate recipe {self.recipe!r}: allowed "
                              f"{', '.join(map(str, LOG_TARGETS))}")  # fmt: skip
+        self.check()
+
+    def check(self) -> None:
+        """ValueError naming what is wrong unless the training data make a surrogate:
+        x (n, d) finite, one value per design of each quantity, every value finite and in
+        its quantity's range (:data:`VALUE_RANGES`; NaN only where a design does not hold
+        a pressure), bounds finite with low <= high."""
+        x = np.asarray(self.x, dtype=float)
+        d = len(self.bounds)
+        if x.ndim != 2 or x.shape[1] != d:
+            raise ValueError(f"the designs' ratios have shape {x.shape}, not (n, {d}) for "
+                             f"the bounds of {', '.join(self.bounds)}")  # fmt: skip
+        if not np.all(np.isfinite(x)):
+            row = int(np.flatnonzero(~np.all(np.isfinite(x), axis=1))[0])
+            raise ValueError(f"design {row}: its ratios are not finite numbers")
+        for name, (lo, hi) in self.bounds.items():
+            if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
+                raise ValueError(f"bounds of {name}: {lo!r}:{hi!r}, need finite low <= high")
+        for q, y in self.values.items():
+            y = np.asarray(y, dtype=float)
+            if y.shape != (len(x),):
+                raise ValueError(f"{q}: {y.size} values for {len(x)} designs (out of step)")
+            base = q.split("@")[0]
+            lo, hi = VALUE_RANGES.get(base, (-math.inf, math.inf))
+            finite = np.isfinite(y)
+            if base in ("k0_over_t", "p_max") and not finite.all():
+                row = int(np.flatnonzero(~finite)[0])
+                raise ValueError(f"{q}: design {row} has no value ({y[row]!r}); every "
+                                 "design with a result has one")  # fmt: skip
+            bad = finite & ~((y > lo) & (y < hi)) if base != "p_max" else finite & (y < 0)
+            if bad.any() or np.isinf(y).any():
+                row = int(np.flatnonzero(bad | np.isinf(y))[0])
+                raise ValueError(f"{q}: design {row} has {y[row]:g}, outside the range "
+                                 f"{lo:g} < {base} < {hi:g} a particle can have")  # fmt: skip
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -274,13 +316,17 @@ class Surrogate:
         units (k0_over_t N/mm^2). For a quantity regressed on its logarithm the mean is
         the log-normal's median and the std the median times the log's std; with a
         near-limit calibration (module doc) its extra std is added in quadrature,
-        weighted by the probability that the quantity's pressure is the design's last."""
+        weighted by the probability that the quantity's pressure is the design's last;
+        with an :attr:`error_floor` the std is at least that."""
         mean, std = self._back(quantity, *self._model(quantity).predict(self.unit(x),
                                                                           return_std=True))
         extra = self.near_limit.get(quantity, 0.0)
         if extra > 0:
             last = self.last_probability(float(quantity.split("@")[1]), x)
             std = np.sqrt(std**2 + last * extra**2)
+        floor = self.error_floor.get(quantity, 0.0)
+        if floor > 0:  # never narrower than the atlas's measured error
+            std = np.maximum(std, floor * np.abs(mean) if quantity == "k0_over_t" else floor)
         return mean, std
 
     def last_probability(self, pressure: float, x: np.ndarray, model=None) -> np.ndarray:

@@ -23,6 +23,7 @@ lost.
 
 from __future__ import annotations
 
+import logging
 import os
 from collections.abc import Callable, Sequence
 from contextlib import contextmanager
@@ -103,8 +104,10 @@ def dask_client(scheduler: str | None = None, workers: int | None = None):
             client.close()
         return
     n = workers or os.cpu_count() or 1
+    # Dask's own warnings (a worker's unmanaged memory, a slow event loop, a task that
+    # raised: our cases return their failures instead) are not the user's business here
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address=None)  # fmt: skip
+                           dashboard_address=None, silence_logs=logging.ERROR)  # fmt: skip
     try:
         with Client(cluster) as client:
             yield client

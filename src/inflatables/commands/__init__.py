@@ -9,3 +9,6 @@ EXIT_BAD_INPUT = 2
 #: No result: a pressure the particle cannot hold, a minimiser that did not converge, a
 #: meshing failure. Nothing half-written is left.
 EXIT_FAILED = 3
+#: A negative answer: the run finished and wrote its outputs, which say that no design
+#: meets the targets (``design``: the closest ones are listed, marked as missing them).
+EXIT_UNMET = 4

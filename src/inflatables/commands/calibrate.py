@@ -15,6 +15,7 @@ k per pressure) and DIR/calibration.png.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from pathlib import Path
@@ -146,6 +147,8 @@ def run(args: argparse.Namespace) -> int:
     warning = implausible_stiffness(measured.k, f"the measured k of {args.experiments}")
     if warning:
         print(f"inflatables calibrate: warning: {warning}", file=sys.stderr)
+    if not args.quiet:
+        print(_estimate(args, particle, len(measured.k), len(fit)), file=sys.stderr)
     progress = None if args.quiet else (lambda line: print(line, file=sys.stderr, flush=True))
     with reservation:
         try:
@@ -220,6 +223,29 @@ def run(args: argparse.Namespace) -> int:
         print(f"wrote {out}/ (material.json, calibration.csv, curves.csv, calibration.png, "
               "inputs.json)")  # fmt: skip
     return EXIT_OK
+
+
+def _estimate(args: argparse.Namespace, particle, pressures: int, parameters: int) -> str:
+    """What the fit will cost, said before it starts: a forward run's time (the estimate
+    of :mod:`inflatables.estimates`) times the runs of a typical fit, 3 to 6 trust-region
+    iterations of one run plus one per parameter (the Jacobian's columns), ``--jobs`` at
+    a time; at most ``--max-runs``."""
+    from ..estimates import duration, estimate
+    from ..protocol import Protocol
+
+    closures = Protocol((0.0,), **({} if args.closure_mm is None else
+                                   {"closure": args.closure_mm})).closures(particle.radius)
+    run = estimate(particle, 2, args.mesh_size, pressures, len(closures))
+    per_iteration = math.ceil((1 + parameters) / args.jobs) * run.seconds
+    low, high = 3 * per_iteration, min(6 * per_iteration, args.max_runs * run.seconds)
+    text = (f"calibrate: a forward run takes about {duration(run.seconds)} ({pressures} "
+            f"pressures, {run.nodes} nodes); a fit of {parameters} parameter(s) runs "
+            f"{1 + parameters} a trust-region iteration, {args.jobs} at a time: about "
+            f"{duration(low)} to {duration(high)} for 3-6 iterations (at most "
+            f"{args.max_runs} runs, --max-runs)")  # fmt: skip
+    if run.compile_seconds:
+        text += f", plus about {duration(run.compile_seconds)} to compile the kernels first"
+    return text + " (an estimate)"
 
 
 def _material_uncertainty(result, setup: Setup) -> Uncertainty:

@@ -32,6 +32,7 @@ from ..design import (
     DesignError,
     Fabrication,
     Problem,
+    atlas_warning,
     design,
     load_atlas,
     parse_fixes,
@@ -42,7 +43,7 @@ from ..design import (
 from ..designspace import parse_bounds
 from ..io import write_table
 from ..output_folder import OutputError, OutputWriteError, check_cache_folder, reserve
-from . import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK
+from . import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, EXIT_UNMET
 from .simulate import number
 
 USAGE = ("%(prog)s --particle I|II --target EXPR [--target EXPR ...] [--fix NAME=VALUE,...] "
@@ -187,6 +188,9 @@ def run(args: argparse.Namespace) -> int:
     except (DesignError, ValueError, OutputError) as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    warning = atlas_warning(problem.surrogate, None if args.atlas is None else Path(args.atlas))
+    if warning:
+        print(f"{prog}: warning: {warning}", file=sys.stderr)
     with reservation:
         try:
             result = design(problem, verify=verify, rounds=args.rounds, n=args.candidates,
@@ -203,6 +207,7 @@ def run(args: argparse.Namespace) -> int:
             "targets": [t.text for t in problem.targets],
             "atlas": str(args.atlas or shipped_atlas(problem.kind)),
             "atlas_designs": len(problem.surrogate.x),
+            "atlas_warning": warning,
             "rounds": result.rounds,
             "reachable": result.reachable,
             "search_time_s": result.search_time_s,
@@ -227,14 +232,23 @@ def run(args: argparse.Namespace) -> int:
         except OutputWriteError as exc:
             print(f"{prog}: error: {exc}", file=sys.stderr)
             return EXIT_FAILED
+    verified_none = bool(result.verifications) and not any(
+        all(t.met(c.verified[t.key]) for t in problem.targets) for c in result.verifications)
     if not args.quiet:
-        if not result.reachable:
-            print("no particle within the bounds meets every target by the atlas; the "
-                  "closest reachable:")  # fmt: skip
         for rank, c in enumerate(result.candidates[: max(verify, 3)], 1):
             print(f"{rank}. {_describe(problem, c)}")
         for line in result.rounds:
             print(line)
         print(f"wrote {out}/candidates.csv and report.html in {wall:.1f} s (search "
               f"{result.search_time_s:.1f} s, verification {result.verify_time_s:.1f} s)")
+    if not result.reachable:
+        print(f"{prog}: no particle within the bounds meets every target by the atlas; "
+              f"{out}/candidates.csv lists the closest ones (predicted_meets_targets = false); "
+              f"exit code {EXIT_UNMET}", file=sys.stderr)  # fmt: skip
+        return EXIT_UNMET
+    if verified_none:
+        print(f"{prog}: the atlas predicted candidates that meet the targets, but none that "
+              f"the full model verified does (meets_targets = false in {out}/candidates.csv); "
+              f"exit code {EXIT_UNMET}", file=sys.stderr)  # fmt: skip
+        return EXIT_UNMET
     return EXIT_OK

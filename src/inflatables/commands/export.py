@@ -1,12 +1,15 @@
-"""Build it and check it elsewhere: ``inflatables export cad`` and ``export inp``.
+"""Build it and check it elsewhere: ``inflatables export cad``, ``export moulds`` and
+``export inp`` (each with its own ``--help``).
 
-``cad`` writes the particle the options describe (the same spec ``simulate`` meshes) as
-DIR/particle.step (the exact OpenCASCADE solid, mm, editable in CAD) and
-DIR/particle.stl (its triangulated surface, mm), with the inlet bore and, for type II,
-the pillar channels as options (:mod:`inflatables.cad`); it checks the STEP solid's
-volume against the spec's analytic one and the STL for watertightness and enclosed
-volume, and writes DIR/cad.csv (the checks), DIR/render.png (an outside view and the
-section y = 0) and DIR/inputs.json.
+``moulds`` writes the printable moulds of the two-halves casting (STL and 3MF) and a
+sheet; ``inp`` the continuum case as CalculiX and ABAQUS input decks with our own
+answers beside them. ``cad`` writes the particle the options describe (the same spec
+``simulate`` meshes) as DIR/particle.step (the exact OpenCASCADE solid, mm, editable in
+CAD) and DIR/particle.stl (its triangulated surface, mm), with the inlet bore and, for
+type II, the pillar channels as options (:mod:`inflatables.cad`); it checks the STEP
+solid's volume against the spec's analytic one and the STL for watertightness and
+enclosed volume, and writes DIR/cad.csv (the checks), DIR/render.png (an outside view
+and the section y = 0) and DIR/inputs.json.
 """
 
 from __future__ import annotations
@@ -15,7 +18,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from .. import __version__
+from .. import __version__, interrupts
 from ..geometry import GeometryError
 from ..io import write_table
 from ..laws import LAWS
@@ -24,14 +27,17 @@ from ..output_folder import OutputError, OutputWriteError, reserve, write_marker
 from . import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK
 from .simulate import add_particle_args, number, particle_from_args, positive
 
-USAGE = "%(prog)s cad|inp|moulds [particle options as simulate] --out DIR  (see --help)"
-HELP = "the particle as CAD (STEP, STL) or as input decks for CalculiX and ABAQUS"
+USAGE = "%(prog)s cad|moulds|inp [particle options as simulate] --out DIR  (see --help)"
+HELP = ("the particle as CAD (STEP, STL), its printable moulds (STL, 3MF) or input decks "
+        "for CalculiX and ABAQUS")
+CAD_USAGE = "%(prog)s [particle options as simulate] [--inlet-hole-mm MM] --out DIR  (see --help)"
 
 
 def add_args(p: argparse.ArgumentParser) -> None:
-    sub = p.add_subparsers(dest="what", required=True)
+    # the subcommands' usage lines start from this one's program name, not its usage line
+    sub = p.add_subparsers(dest="what", required=True, prog=p.prog, metavar="cad|moulds|inp")
     cad = sub.add_parser("cad", help="the particle solid as STEP and STL (mm)",
-                         description=__doc__, usage=USAGE)  # fmt: skip
+                         description=__doc__, usage=CAD_USAGE)  # fmt: skip
     add_particle_args(cad)
     g = cad.add_argument_group("inlet and output")
     g.add_argument("--inlet-hole-mm", type=number("mm", low=0.0), default=0.0, metavar="MM",
@@ -208,7 +214,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"particle.stl: {result.triangles} triangles, "
               f"{'watertight' if result.watertight else 'NOT watertight'}, enclosing "
               f"{result.volume_stl:.3f} mm^3 "
-              f"({result.volume_stl / result.volume_step - 1:+.1e})")  # fmt: skip
+              f"({result.volume_stl / result.volume_expected - 1:+.1e} against the expected, "
+              "as cad.csv)")  # fmt: skip
         print(f"wrote {out}/ (particle.step, particle.stl, cad.csv, render.png, inputs.json)")
     return EXIT_OK
 
@@ -287,7 +294,7 @@ def _run_moulds(args: argparse.Namespace) -> int:
             from ..cad import Inlet
 
             try:
-                Inlet(options.inlet_radius).check(spec)
+                Inlet(options.inlet_radius).check(spec, blind=True)  # channels: bored
             except ValueError as exc:
                 raise ValueError(f"--inlet-hole-mm: {exc}") from None
         reservation = reserve(args.out, f"export {args.what}")
@@ -303,6 +310,7 @@ def _run_moulds(args: argparse.Namespace) -> int:
             half = spec.solid_volume() / 2
             figures = []
             for part in parts:
+                interrupts.check()  # Ctrl-C or SIGTERM: stop between parts
                 png = tmp / f"render_{part.name}.png"
                 render(read_stl(part.stl), png, title=part.name)
                 figures.append((png, f"{part.name}: outside view and the section y = 0"))

@@ -10,7 +10,7 @@ import sys
 import time
 from pathlib import Path
 
-from ..design import DesignError, load_atlas
+from ..design import DesignError, atlas_warning, load_atlas
 from ..output_folder import OutputError, OutputWriteError, reserve
 from . import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK
 from .simulate import number
@@ -39,6 +39,9 @@ def run(args: argparse.Namespace) -> int:
     except (DesignError, OutputError) as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    warning = atlas_warning(surrogate, None if args.atlas is None else Path(args.atlas))
+    if warning:
+        print(f"{prog}: warning: {warning}", file=sys.stderr)
     from ..design_maps import write_maps
 
     count = [0]

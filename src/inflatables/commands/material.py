@@ -23,19 +23,29 @@ from ..homogeneous import MODES, nominal_stress
 from ..io import write_table
 from ..laws import LAWS, get_law
 from ..material_files import write_material
-from ..material_fit import TestData, TestDataError, fit_material, read_test_data
+from ..material_fit import (
+    TestData,
+    TestDataError,
+    data_warnings,
+    fit_material,
+    fit_problems,
+    read_test_data,
+)
 from ..output_folder import OutputError, OutputWriteError, reserve, write_marker
 from ..units import to_mpa
 from . import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK
 from .simulate import number, positive
 
 USAGE = "%(prog)s fit [MODE=]CSV [...] --law LAW --out DIR [options]  (see --help)"
+FIT_USAGE = "%(prog)s [MODE=]CSV [...] --law LAW --out DIR [options]  (see --help)"
 HELP = "fit a material law to uniaxial / planar / equibiaxial test data"
 
 
 def add_args(p: argparse.ArgumentParser) -> None:
-    sub = p.add_subparsers(dest="action", required=True)
-    f = sub.add_parser("fit", help="fit a law to test data", description=__doc__)
+    # the subcommand's usage line starts from this one's program name, not its usage line
+    sub = p.add_subparsers(dest="action", required=True, prog=p.prog, metavar="fit")
+    f = sub.add_parser("fit", help="fit a law to test data", description=__doc__,
+                       usage=FIT_USAGE)  # fmt: skip
     f.add_argument("data", nargs="+", metavar="[MODE=]CSV",
                    help=f"test data files; MODE ({'|'.join(MODES)}) for a file without a "
                    "'mode' column")  # fmt: skip
@@ -120,6 +130,15 @@ def run(args: argparse.Namespace) -> int:
             print(f"inflatables material fit: error: {exc}; nothing was written",
                   file=sys.stderr)  # fmt: skip
             return EXIT_BAD_INPUT
+        for warning in data_warnings(data):
+            print(f"inflatables material fit: warning: {warning}", file=sys.stderr)
+        errors, warnings = fit_problems(result)
+        if errors:
+            print(f"inflatables material fit: error: {'; '.join(errors)}; nothing was "
+                  "written", file=sys.stderr)  # fmt: skip
+            return EXIT_FAILED
+        for warning in warnings:
+            print(f"inflatables material fit: warning: {warning}", file=sys.stderr)
         name = args.name or Path(args.out).resolve().name
         sources = sorted({d.source for d in data})
         source = args.source or f"inflatables material fit of {', '.join(sources)}"

@@ -21,6 +21,7 @@ import argparse
 import hashlib
 import io
 import json
+import os
 import sys
 import time
 from collections import Counter
@@ -154,6 +155,46 @@ def _extend(sweep: Sweep, points, results, pool, m: int, cache: Path) -> tuple[S
     return replace(sweep, extra=sweep.extra + rows), {"designs": len(points), "scores": scores}
 
 
+def _check_meshes(args: argparse.Namespace, sweep: Sweep, cases) -> None:
+    """Refuse a mesh size no design can be meshed at; warn for one some designs cannot
+    (those end ``failed``, with the reason, :func:`inflatables.study.run_case`)."""
+    problems = [(c, c.mesh_problem()) for c in cases]
+    refused = [(c, why) for c, why in problems if why is not None]
+    if not refused:
+        return
+    mesh = sweep.mesh_per_t * sweep.space.thickness
+    if len(refused) == len(cases):
+        raise ValueError(
+            f"--mesh-per-t {args.mesh_per_t:g}: no design can be meshed at {mesh:g} mm "
+            f"({refused[0][0].label}: {refused[0][1]}); choose a smaller --mesh-per-t"
+        )
+    print(f"inflatables sweep: warning: --mesh-per-t {args.mesh_per_t:g}: {len(refused)} of "
+          f"{len(cases)} designs cannot be meshed at {mesh:g} mm and will fail "
+          f"({refused[0][0].label}: {refused[0][1]})", file=sys.stderr)  # fmt: skip
+
+
+def _estimate(args: argparse.Namespace, cases, cache: Path) -> str:
+    """What the sweep's sample will cost, said before it starts (the adaptive rounds
+    come on top: each is ``--batch`` more designs)."""
+    from ..estimates import compile_seconds, duration, estimate_case
+    from ..study import in_cache
+
+    cached = in_cache(cases, cache)
+    todo = [c for c, done in zip(cases, cached, strict=True)
+            if not done and c.mesh_problem() is None]  # fmt: skip
+    workers = args.workers or os.cpu_count() or 1
+    seconds = sum(estimate_case(c).seconds for c in todo) / min(workers, max(len(todo), 1))
+    text = (f"sweep: {len(cases)} feasible designs, {sum(cached)} in the cache, {len(todo)} "
+            f"to compute: about {duration(seconds)} on {workers} worker(s)")  # fmt: skip
+    if args.adaptive:
+        text += f", then up to {args.adaptive} adaptive designs in rounds of {args.batch}"
+    compiling = compile_seconds(2)
+    if compiling:
+        text += (f"; each worker first compiles the kernels, about {duration(compiling)} (the "
+                 "first run after installing)")  # fmt: skip
+    return text + " (an estimate)"
+
+
 def run(args: argparse.Namespace) -> int:
     prog = "inflatables sweep"
     start = time.perf_counter()
@@ -161,10 +202,14 @@ def run(args: argparse.Namespace) -> int:
         sweep = _sweep(args)
         out = Path(args.out)
         cache = check_cache_folder(args.cache or out.with_name(out.name + ".cache"))
+        cases = [c for c in sweep.cases() if c is not None]
+        _check_meshes(args, sweep, cases)
         reservation = reserve(out, "sweep")
     except (ValueError, OutputError) as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    if not args.quiet:
+        print(_estimate(args, cases, cache), file=sys.stderr)
     with reservation:
         from ..study import in_cache
 
