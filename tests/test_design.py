@@ -304,3 +304,54 @@ def test_design_with_two_bounds_on_one_quantity_writes_one_column(tmp_path, caps
     assert header.count("predicted:k_over_k0@1psi") == 1
     rows = list(csv.DictReader((out / "candidates.csv").open()))
     assert all(0.8 <= float(r["predicted:k_over_k0@1psi"]) <= 1.2 for r in rows[:1])
+
+
+@pytest.mark.parametrize("corrupt, words", [
+    (lambda d: d["x"].pop(), "values for .* designs \\(out of step\\)"),
+    (lambda d: d["values"]["k0_over_t"].__setitem__(3, None), "k0_over_t: design 3 has no value"),
+    (lambda d: d["values"][next(q for q in d["values"] if q.startswith("k_over_k0@"))]
+     .__setitem__(5, 1e30), "design 5 has 1e\\+30, outside the range 0 < k_over_k0 < 100"),
+    (lambda d: d["x"][2].__setitem__(0, None), "design 2: its ratios are not finite"),
+])  # fmt: skip
+def test_a_corrupt_atlas_is_a_named_error(tmp_path, corrupt, words):
+    """Issue 29: an atlas whose x and values are out of step raised an IndexError; one
+    with NaN or 1e30 values predicted k/k0 = 0.22 (clean: 0.80) silently."""
+    import json
+    import shutil
+
+    atlas = tmp_path / "atlas"
+    shutil.copytree(shipped_atlas("I"), atlas)
+    data = json.loads((atlas / "surrogate.json").read_text())
+    corrupt(data)
+    (atlas / "surrogate.json").write_text(json.dumps(data))
+    with pytest.raises(DesignError, match=f"atlas {atlas}: .*{words}"):
+        load_atlas("I", atlas)
+
+
+def test_an_atlas_band_is_never_narrower_than_its_cross_validated_error():
+    """Issue 29: a 4-design atlas gave +-0.025 where its own cross-validation measured 0.28.
+    The shipped atlas's std of k/k0 at 1 psi is at least its k-fold RMS error everywhere;
+    a surrogate without that floor predicts the same means."""
+    from inflatables.design import atlas_warning
+
+    s = load_atlas("I")
+    q = next(q for q in s.quantities if q.startswith("k_over_k0@6.89"))
+    floor = s.error_floor[q]
+    assert 0.02 < floor < 0.05  # the shipped type I atlas: 0.032
+    x = s.x[:50]
+    mean, std = s.predict(q, x)
+    assert np.all(std >= floor)
+    bare = Surrogate(s.bounds, s.x, s.values, s.info, s.thetas, s.recipe,
+                     near_limit=s.near_limit)  # fmt: skip
+    mean0, std0 = bare.predict(q, x)
+    assert np.array_equal(mean, mean0) and np.all(std >= std0) and np.any(std0 < floor)
+    k0, k0_std = s.predict("k0_over_t", x)
+    assert np.all(k0_std >= s.error_floor["k0_over_t"] * k0 * (1 - 1e-12))  # relative
+    assert atlas_warning(s) is None
+    few = _known_surrogate()
+    few = Surrogate(few.bounds, few.x[:5], {k: v[:5] for k, v in few.values.items()},
+                    few.info).fit()  # fmt: skip
+    few.error_floor = {q: e["rms"] for q, e in few.cross_validate(5).items()}
+    text = atlas_warning(few)
+    assert text is not None and "holds only 5 designs, too few to trust" in text
+    assert "every band is widened to at least that error" in text

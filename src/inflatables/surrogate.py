@@ -51,7 +51,7 @@ from pathlib import Path
 import numpy as np
 from sklearn.exceptions import ConvergenceWarning
 
-from . import __version__
+from . import __version__, interrupts
 from .output_folder import write_atomically
 
 #: The surrogate recipe new fits use (module doc); format-1 files were fitted with 1.
@@ -165,7 +165,7 @@ class Surrogate:
             finite = np.isfinite(y)
             if base in ("k0_over_t", "p_max") and not finite.all():
                 row = int(np.flatnonzero(~finite)[0])
-                raise ValueError(f"{q}: design {row} has no value ({y[row]!r}); every "
+                raise ValueError(f"{q}: design {row} has no value ({y[row]:g}); every "
                                  "design with a result has one")  # fmt: skip
             bad = finite & ~((y > lo) & (y < hi)) if base != "p_max" else finite & (y < 0)
             if bad.any() or np.isinf(y).any():
@@ -235,6 +235,7 @@ class Surrogate:
     def fit(self) -> Surrogate:
         """Fit every quantity (maximum likelihood), keeping the hyperparameters."""
         for q in self.quantities:
+            interrupts.check()  # Ctrl-C or SIGTERM: a fit takes seconds a quantity
             model = self._train(q)
             if model is not None:
                 self._models[q] = model
@@ -367,6 +368,7 @@ class Surrogate:
             y = self.values[q]
             err2, var, last = [], [], []
             for test, pmax in tests:
+                interrupts.check()
                 test = test & np.isfinite(y)
                 model = self._train(q, rows=~test, theta=self.thetas[q])
                 if model is None or pmax is None or not test.any():
@@ -397,6 +399,7 @@ class Surrogate:
             y = self.values[q]
             errors, inside = [], []
             for k in range(min(folds, n)):
+                interrupts.check()
                 test = np.zeros(n, dtype=bool)
                 test[order[k::folds]] = True
                 test &= np.isfinite(y)

@@ -243,7 +243,10 @@ def _run_inp(args: argparse.Namespace) -> int:
     try:
         spec = particle_from_args(args)
         model = _continuum_model(args)
-        values = list(pressures_mpa(args.pressure))
+        try:
+            values = list(pressures_mpa(args.pressure))
+        except ValueError as exc:
+            raise ValueError(f"--pressure {args.pressure}: {exc}") from None
         values = [p for p in values if p > 0] or values[:1]
         if len(values) != 1:
             raise ValueError(f"--pressure {args.pressure}: give one pressure with a unit")
