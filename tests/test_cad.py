@@ -38,6 +38,7 @@ def test_the_step_solid_is_the_spec_and_the_stl_closes_it(tmp_path, spec):
     assert not is_watertight(triangles[1:])  # a missing triangle is seen
 
 
+@pytest.mark.slow
 def test_the_inlet_bore_and_the_pillar_channels_remove_their_volume(tmp_path):
     """Type I: the bore through the cap removes pi r^2 t_cap exactly. Type II: the bore
     to the mid-plane and four channels remove their cylinders (overlaps aside, 1e-3);
@@ -71,6 +72,7 @@ def test_the_inlet_bore_and_the_pillar_channels_remove_their_volume(tmp_path):
     Inlet(1.0).check(disc, blind=True)  # a mould's pin: the channels are bored afterwards
 
 
+@pytest.mark.slow
 def test_export_cad_from_the_command_line(tmp_path, capsys):
     out = tmp_path / "cad"
     code = main(["export", "cad", "--particle", "II", "--inlet-hole-mm", "1", "--channels", "2",

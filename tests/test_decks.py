@@ -58,6 +58,7 @@ def test_the_decks_are_well_formed_and_read_back(deck):
 NO_CCX = "CalculiX (ccx) is not installed: apt-get install calculix-ccx (.ci/run does)"
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(shutil.which("ccx") is None, reason=NO_CCX)
 def test_calculix_agrees_with_ours_on_the_exported_case(deck):
     """CalculiX runs the deck; the cavity volume after inflation and the plate forces at

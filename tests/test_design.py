@@ -124,6 +124,7 @@ def true_k_over_k0(ratios, p_kpa):
     return 1 + (0.1 * ratios["r_over_t"] - 0.02 * ratios["R_over_t"]) * p_kpa / PSI
 
 
+@pytest.mark.slow
 def test_the_search_finds_designs_that_truly_meet_the_targets():
     s = _known_surrogate()
     targets = [parse_target("k_over_k0@1psi=1.1+-0.01"), parse_target("R_over_R0@1psi>=1.05"),
@@ -140,6 +141,7 @@ def test_the_search_finds_designs_that_truly_meet_the_targets():
     assert found[0].log_probability >= found[-1].log_probability
 
 
+@pytest.mark.slow
 def test_an_unreachable_target_ranks_the_closest_design_first():
     s = _known_surrogate()  # k/k0 at 1 psi reaches at most 1 + 0.2 - 0.06 = 1.14
     problem = Problem(s, "I", [parse_target("k_over_k0@1psi=1.5+-0.01")])
@@ -148,6 +150,7 @@ def test_an_unreachable_target_ranks_the_closest_design_first():
     assert not problem.targets[0].met(best.predicted["k_over_k0@1psi"])
 
 
+@pytest.mark.slow
 def test_fabrication_and_fixes_that_leave_no_wall_are_refused_with_the_ranges():
     s = _known_surrogate()
     target = [parse_target("k_over_k0@1psi=1.1+-0.01")]
@@ -164,6 +167,7 @@ def test_fabrication_and_fixes_that_leave_no_wall_are_refused_with_the_ranges():
         assert c.ratios["r_over_t"] * c.thickness >= 3.0 - 1e-9
 
 
+@pytest.mark.slow
 def test_a_verified_design_joins_the_training_data():
     s = _known_surrogate()
     s.near_limit = {f"R_over_R0@{0.5 * PSI:g}": 0.01}
@@ -180,6 +184,7 @@ def test_a_verified_design_joins_the_training_data():
     assert more.near_limit == s.near_limit  # the calibration stays with the fit
 
 
+@pytest.mark.slow
 def test_the_scaled_protocol_makes_the_atlas_scale_free():
     """k0/t, k/k0 and R/R0 of one shape at t = 1 mm and 2 mm (the atlas's protocol scaled
     with t: closure t, steps 0.175 t; meshes of size t): the same within the meshes'
@@ -212,6 +217,7 @@ def test_the_shipped_atlases_load():
         load_atlas("II", shipped_atlas("I"))
 
 
+@pytest.mark.slow
 def test_design_verifies_on_the_shipped_atlas_and_writes_the_contract(tmp_path, capsys):
     """The command end to end: type I, k/k0 at 1 psi within 1.1 +- 0.02 and k0 in
     0.1-0.2 N/mm; the best candidate verified with the full model (at its own t) lands
@@ -238,6 +244,7 @@ def test_design_verifies_on_the_shipped_atlas_and_writes_the_contract(tmp_path, 
     assert (out / "surrogate.json").is_file() and (out / "verifications.csv").is_file()
 
 
+@pytest.mark.slow
 def test_a_surrogate_that_misses_is_corrected_in_a_second_round(tmp_path):
     """A surrogate told k/k0 is 0.08 higher everywhere than it is: its candidate's
     verification misses by more than 2 std, joins the training data, and the second
@@ -269,6 +276,7 @@ def test_bad_input_exits_2_and_writes_nothing(tmp_path, capsys):
     assert not out.exists() and list(tmp_path.iterdir()) == [bad]
 
 
+@pytest.mark.slow
 def test_a_targets_file_gives_the_question(tmp_path, capsys):
     spec = tmp_path / "targets.toml"
     spec.write_text('particle = "II"\ntargets = ["k0_N_per_mm=0.05:0.1", '
@@ -328,6 +336,7 @@ def test_a_corrupt_atlas_is_a_named_error(tmp_path, corrupt, words):
         load_atlas("I", atlas)
 
 
+@pytest.mark.slow
 def test_an_atlas_band_is_never_narrower_than_its_cross_validated_error():
     """Issue 29: a 4-design atlas gave +-0.025 where its own cross-validation measured 0.28.
     The shipped atlas's std of k/k0 at 1 psi is at least its k-fold RMS error everywhere;

@@ -42,6 +42,7 @@ def test_infeasible_ratios_are_blank_and_the_paper_particles_are_listed():
     assert "A" in labels and "N" not in labels  # N, O, P are A scaled: one point
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(CHROMIUM is None, reason="Chromium is not installed (apt-get install "
                     "chromium): the page is not checked in a browser")  # fmt: skip
 def test_the_maps_page_loads_and_draws_every_map_in_chromium(tmp_path):

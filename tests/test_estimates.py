@@ -30,6 +30,7 @@ def test_limits_name_force_and_force_lifts_them():
         check(many)
 
 
+@pytest.mark.slow
 def test_the_paper_curve_is_minutes_and_the_quick_type_ii_study_a_few():
     spec = TypeI.from_ratios(r_over_t=0.0)
     curve = estimate(spec, order=2, mesh_size=1.0, pressures=11, closures=6, jobs=2)

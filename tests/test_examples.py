@@ -29,6 +29,7 @@ def test_example_01_spring_network_k0():
     assert tables[0.0, 0.0]["k_over_k0"][-1] < 1 < tables[0.0, 2.0]["k_over_k0"][-1]
 
 
+@pytest.mark.slow
 def test_example_02_continuum_signs_of_dk_dp():
     tables = _load("02_continuum_type_i").main(["--quick"])
     sharp, round_ = tables["Ecoflex Yeoh", 0.0], tables["Ecoflex Yeoh", 2.0]
@@ -43,6 +44,7 @@ def test_example_03_type_ii_stiffens_and_grows():
     assert table["radius_mm"][1] / table["radius_mm"][0] == pytest.approx(1.0045, abs=2e-4)
 
 
+@pytest.mark.slow
 def test_example_04_the_lattice_loads_later_than_flat_plates():
     k0 = _load("04_contact_models").main(["--quick"])
     assert k0["rough lattice"] == pytest.approx(0.18832, rel=1e-4)

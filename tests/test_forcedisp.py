@@ -21,6 +21,7 @@ def synthetic(rng, k=0.13, contact=0.7, noise=0.002, step=0.02, travel=3.5, curv
     return d, k * s + curvature * s**2 + noise * rng.standard_normal(d.size)
 
 
+@pytest.mark.slow
 def test_stiffness_and_contact_are_recovered_within_their_statistical_error(rng):
     """Noise sigma on n points spread over the 2 mm window gives std(k) = sigma / sqrt(S_dd),
     S_dd = sum (d - mean d)^2; over 200 curves the fitted k must scatter like that (within

@@ -78,6 +78,7 @@ print(json.dumps({"elapsed": time.perf_counter() - start,
 """
 
 
+@pytest.mark.slow
 def test_a_study_pool_is_stopped_without_waiting_for_its_cases():
     """In a process of its own: in one full run the pytest-xdist worker that forked this
     pool went down during this test (cause not found; three runs of the file alone

@@ -25,6 +25,7 @@ SETUP = Setup("neo-hookean", (0.030,), mesh_size=3.0, protocol=(("closure", 0.7)
 PRESSURES = np.array([0.0, 1.724])  # kPa (0, 0.25 psi)
 
 
+@pytest.mark.slow
 def test_k0_scales_with_the_modulus_and_the_fit_finds_it():
     """Synthetic data from C10 = 36 kPa; the fit starts from 30 kPa and must return 36 kPa
     within its (tiny) standard error. At p = 0 k is proportional to the modulus exactly."""
@@ -68,6 +69,7 @@ def test_parameters_are_named_and_checked():
                   SETUP, ("C10",), jobs=1)  # fmt: skip
 
 
+@pytest.mark.slow
 def test_a_fit_out_of_runs_is_an_error_not_a_result():
     from inflatables.inverse import CalibrationError
 
@@ -76,6 +78,7 @@ def test_a_fit_out_of_runs_is_an_error_not_a_result():
         calibrate([target], SETUP, ("C10",), jobs=1, max_runs=2)
 
 
+@pytest.mark.slow
 def test_a_fit_that_does_not_reach_the_data_is_an_error_with_its_misfit():
     """Issue 29: a fit that ends far from the data (here k(p) rising by half, which no C10
     can give: C10 scales k at every pressure alike) is an error naming the misfit, not a
@@ -91,6 +94,7 @@ def test_a_fit_that_does_not_reach_the_data_is_an_error_with_its_misfit():
     assert 0.18 < result.relative_misfit < 0.21
 
 
+@pytest.mark.slow
 def test_a_fabrication_parameter_is_fitted_like_a_constant():
     """Synthetic k(p) of a particle with a 3 mm seam of modulus ratio 2.5 (C10 known):
     the fit of seam_modulus_ratio from 1.5 returns 2.5, and the fitted setup carries it."""
@@ -106,6 +110,7 @@ def test_a_fabrication_parameter_is_fitted_like_a_constant():
     assert result.fabrication.seam_modulus_ratio == pytest.approx(2.5, rel=2e-3)
 
 
+@pytest.mark.slow
 def test_a_trial_point_that_balloons_is_a_rejected_step_not_the_end():
     """A forward run whose particle cannot hold a measured pressure returns NaN (the
     fit counts it as k = 0 there: a large cost its trust region steps back from); used

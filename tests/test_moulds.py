@@ -14,6 +14,7 @@ from inflatables.moulds import MouldOptions, export_moulds, moulded_volume
 PARTS = {"mould_A_shell", "mould_A_core", "mould_B_sleeve_1", "mould_B_sleeve_2", "mould_B_base"}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "spec", [TypeI.from_ratios(r_over_t=1.0), TypeII()], ids=["type I r/t=1", "type II A"]
 )
@@ -37,6 +38,7 @@ def test_every_part_is_closed_and_the_mould_casts_a_half(tmp_path, spec):
     assert half <= drafted < 1.005 * half
 
 
+@pytest.mark.slow
 def test_export_moulds_writes_the_sheet_and_refuses_bad_options(tmp_path, capsys):
     out = tmp_path / "moulds"
     code = main(["export", "moulds", "--r-over-t", "1", "--pressures", "0,0.25psi",
@@ -54,6 +56,7 @@ def test_export_moulds_writes_the_sheet_and_refuses_bad_options(tmp_path, capsys
     assert "--draft-deg" in capsys.readouterr().err and not bad.exists()
 
 
+@pytest.mark.slow
 def test_an_inlet_adds_a_top_shell_whose_pin_forms_the_bore(tmp_path):
     """With an inlet, the top half's shell carries a pin on the axis: through the cap
     for type I (pi r^2 t_cap more volume than the plain shell), down the pillar to the

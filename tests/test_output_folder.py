@@ -129,6 +129,7 @@ def test_a_folder_held_by_another_run_is_refused(tmp_path, capsys):
     assert analyze(measured_test(tmp_path), out) == 0  # released: now it may
 
 
+@pytest.mark.slow
 def test_two_processes_into_one_folder_one_is_refused(tmp_path):
     """Two real runs at once into the same --out: the second is refused (exit 2) while the
     first, a few seconds long, finishes and writes the folder."""
@@ -207,6 +208,7 @@ def _workers_of(out: Path) -> list[str]:
     return found.stdout.split()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("when", ["compiling", "inflating", "compressing"])
 def test_sigterm_ends_a_run_cleanly(tmp_path, when):
     """A scheduler's SIGTERM (as Ctrl-C): exit 130 within seconds, the lock released,
@@ -230,6 +232,7 @@ def test_sigterm_ends_a_run_cleanly(tmp_path, when):
     assert os.listdir(run) == [] and _workers_of(out) == []
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT])
 def test_an_export_of_moulds_stops_cleanly_on_a_signal(tmp_path, signum):
     """Issue 29: ``export moulds`` died at once on SIGTERM (exit 143, its lock and
@@ -247,6 +250,7 @@ def test_an_export_of_moulds_stops_cleanly_on_a_signal(tmp_path, signum):
     assert os.listdir(run) == []
 
 
+@pytest.mark.slow
 def test_a_killed_run_leaves_no_workers_and_the_folder_usable(tmp_path):
     out = tmp_path / "out"
     proc = _start_long_run(out)

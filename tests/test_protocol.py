@@ -118,6 +118,7 @@ def test_pressure_beyond_the_limit_is_an_error(paper_particle, coarse_mesh):
         )
 
 
+@pytest.mark.slow
 def test_a_curve_up_to_the_limit_keeps_the_pressures_it_holds(paper_particle, coarse_mesh):
     """With ``up_to_limit`` the curve ends at the highest pressure held, the limit recorded;
     its sweeps (run in two processes while the inflation searched for the limit) are those
@@ -167,6 +168,7 @@ def test_limit_point_is_recognised_from_the_pressure_volume_path():
     assert "Too few" in _limit_diagnosis([(0.0, 1.0), (0.1, 2.0)])
 
 
+@pytest.mark.slow
 def test_compression_increments_are_cut_when_they_do_not_converge():
     """With Newton limited to 6 iterations per pass, some 0.35 mm closures fail and are
     halved; the curve completes and k agrees with the uncut run to 1e-4 (the friction path
@@ -192,6 +194,7 @@ def _k0(tmp_path, name, pressures, jobs, mesh_size):
     return rows[0]["k_N_per_mm"], [r["force_N"] for r in rows]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("mesh_size", [2.0, 1.0])
 def test_k0_does_not_depend_on_the_other_pressures_nor_on_jobs(tmp_path, mesh_size):
     """The same p = 0 sweep whatever else is asked and however it runs: every compression
@@ -204,6 +207,7 @@ def test_k0_does_not_depend_on_the_other_pressures_nor_on_jobs(tmp_path, mesh_si
     assert all(r == results[0] for r in results), results  # identical to the last digit
 
 
+@pytest.mark.slow
 def test_a_sweep_on_the_factoriser_its_process_kept_is_a_fresh_ones():
     """A process keeps its sweeps' factoriser from one sweep of a mesh to the next (the
     pattern and analysis, not the numeric state): the 3 kPa sweep run after the p = 0

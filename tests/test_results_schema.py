@@ -47,6 +47,7 @@ REFERENCE_CASES = {
 }  # fmt: skip
 
 
+@pytest.mark.slow
 def test_recorded_results_belong_to_the_current_schema(tmp_path):
     assert study.RESULTS_SCHEMA in RECORDED, (
         f"RESULTS_SCHEMA = {study.RESULTS_SCHEMA} has no recorded values: record them"

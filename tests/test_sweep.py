@@ -61,6 +61,7 @@ def _tiny_sweep() -> Sweep:
     return Sweep(space, 2, ContinuumModel(), pressures, mesh_per_t=1.5)
 
 
+@pytest.mark.slow
 def test_a_tiny_sweep_on_a_local_cluster_equals_local_processes(tmp_path, capsys):
     out = tmp_path / "atlas"
     argv = ["sweep", "--particle", "I", "--n", "2", "--workers", "2", "--bounds",
@@ -130,6 +131,7 @@ def test_the_surrogate_learns_a_smooth_function_and_says_how_well(tmp_path):
         Surrogate.load(tmp_path / "bad.json")
 
 
+@pytest.mark.slow
 def test_a_kept_fit_gives_the_same_predictions_without_optimising(tmp_path, monkeypatch):
     """fit_cached: the first call fits and keeps the hyperparameters and k-fold errors
     under the data's fingerprint; the same data again reads them (the same predictions
@@ -220,6 +222,7 @@ def test_an_atlas_from_the_cache_alone_records_the_rest_as_pending(tmp_path):
     assert len(list(tmp_path.iterdir())) == 1  # nothing computed, nothing added
 
 
+@pytest.mark.slow
 def test_an_adaptive_sweep_adds_designs_where_the_surrogate_is_unsure_and_resumes(
     tmp_path, capsys
 ):
@@ -285,6 +288,7 @@ def _ballooning_surrogate(n: int = 120):
     return Surrogate(space.bounds, x, values, {"material": "test"}), space
 
 
+@pytest.mark.slow
 def test_near_their_limit_designs_get_the_error_bar_they_need(tmp_path, monkeypatch):
     """calibrate_near_limit measures the extra scatter at a design's last pressure from
     out-of-fold residuals (here 0.05 by construction), and predict adds it to designs

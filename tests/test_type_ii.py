@@ -33,6 +33,7 @@ def test_label_key_particles_have_the_paper_size():
     assert a.scaled(1.25).radius == 25.0 and a.scaled(1.25).Ra_over_t == 6.0
 
 
+@pytest.mark.slow
 def test_cavity_volume_matches_the_analytic_ring():
     """Pappus for the ring Ra < rho < R - t, |z| < H/2 - t with its four rounded corners
     (A: a stadium, corners 3 mm filling the 6 mm ring): the 10-node mesh of the eighth
@@ -52,6 +53,7 @@ def test_cavity_volume_matches_the_analytic_ring():
     assert errors[1] < errors[0] / 2.5  # measured 4.5e-2 -> 1.3e-2 (second order)
 
 
+@pytest.mark.slow
 def test_eighth_and_mirrored_full_model_give_the_same_k():
     eighth, full = eighth_and_full_k0(particle(A), 4.0)  # coarse: the same mesh twice
     assert np.isclose(eighth, full, rtol=1e-6)
@@ -75,6 +77,7 @@ def test_bad_type_ii_geometry_names_the_parameter(kwargs, words):
         TypeII(**kwargs)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("model", ["neo-hookean", "springs"])
 def test_type_ii_from_the_command_line(tmp_path, model):
     out = tmp_path / model
@@ -99,6 +102,7 @@ def test_type_ii_options_are_checked(tmp_path, capsys):
     assert code == 2 and "--Ra-over-t 9.5" in err and "Ra/t < R/t - 1 = 9" in err
 
 
+@pytest.mark.slow
 def test_small_fillets_on_coarse_quadratic_meshes_are_remeshed_valid():
     """Particle F (1 mm cavity fillets) at 2 mm gave inverted curved tetrahedra and G
     (0.2 mm fillets) at 1 mm a detached surface triangle; both are remeshed the careful way."""

@@ -29,6 +29,7 @@ def data_file(tmp_path_factory):
     return path
 
 
+@pytest.mark.slow
 def test_material_fit_writes_a_material_file_simulate_takes(tmp_path, data_file, capsys):
     out = tmp_path / "fit"
     assert main(["material", "fit", str(data_file), "--law", "yeoh", "--out", str(out)]) == 0
@@ -94,6 +95,7 @@ def test_simulate_refuses_a_bad_material(tmp_path, capsys):
     assert not (tmp_path / "x").exists()
 
 
+@pytest.mark.slow
 def test_calibrate_writes_the_contracted_files(tmp_path, capsys):
     """`calibrate` on an analyze-style summary.csv: material.json, calibration.csv."""
     data = tmp_path / "summary.csv"

@@ -125,6 +125,7 @@ def test_pressure_the_particle_cannot_hold_exits_3_and_writes_nothing(tmp_path, 
     assert not list(tmp_path.iterdir())  # no half-written temporary folder either
 
 
+@pytest.mark.slow
 def test_readme_opens_with_the_two_commands(tmp_path):
     text = (ROOT / "README.md").read_text()
     block = re.search(r"```[a-z]*\n(.*?)```", text, re.S).group(1).strip().splitlines()

@@ -38,6 +38,7 @@ def test_ogden_is_registered_with_its_shear_modulus():
         Material("ogden", (0.02, 0.0))
 
 
+@pytest.mark.slow
 def test_ogden_gradient_and_hessian(p2_block, rng):
     term = hyperelastic(p2_block, Material("ogden", THREE_TERMS, kappa_ratio=10))
     x = p2_block.nodes * [1.1, 0.95, 1.02] + 0.01 * rng.standard_normal(p2_block.nodes.shape)

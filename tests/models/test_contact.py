@@ -63,6 +63,7 @@ def test_spring_network_between_flat_frictional_plates():
     assert curves["0.15"].records[0].forces[1] > 0.05 and curves["rough"].records[0].forces[1] == 0
 
 
+@pytest.mark.slow
 def test_rough_lattice_approaches_flat_plates_as_the_mesh_is_refined():
     """The lattice's spheres (d_s = 0.75 <l0>) leave gaps of depth d_s (1 - 1/sqrt 2) that
     the surface sinks into before it bears load: k0 on the lattice is 41% below that on

@@ -13,6 +13,7 @@ from inflatables.models.contact import FlatContact
 from inflatables.models.continuum import ContinuumModel
 
 
+@pytest.mark.slow
 def test_eighth_and_mirrored_full_model_give_the_same_k():
     eighth, full = eighth_and_full_k0(TypeI.from_ratios(r_over_t=2.0), 2.0)
     assert np.isclose(eighth, full, rtol=1e-6)

@@ -6,6 +6,7 @@ from __future__ import annotations
 from dataclasses import replace
 
 import numpy as np
+import pytest
 import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
@@ -87,6 +88,7 @@ def test_one_gmres_cycle_is_scipys_without_its_closing_residual(rng):
     assert np.array_equal(gmres_cycle(counted("ours"), np.zeros(n), x0, 1e-3, 30), np.zeros(n))
 
 
+@pytest.mark.slow
 def test_a_frictional_closure_follows_its_lag_to_the_passes_answer():
     """One pressure's compression sweep of a type I particle (paper neo-Hookean, 2 mm
     mesh, mu = 0.15): with the slip limit following the iterate, every closure step is

@@ -9,6 +9,7 @@ from inflatables.protocol import Protocol, run_curve
 from inflatables.solvers import SolverOptions
 
 
+@pytest.mark.slow
 def test_a_stalled_quasi_newton_equilibrium_is_finished_by_fire(paper_particle, coarse_mesh,
                                                                 monkeypatch):  # fmt: skip
     """The quasi-Newton stall on the rough lattice ("no descent step"): the protocol finishes

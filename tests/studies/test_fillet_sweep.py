@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import csv
 
+import pytest
+
 from inflatables.cli import main
 from inflatables.studies import STUDIES
 from inflatables.studies.fillet_sweep import fillet_sweep
@@ -15,6 +17,7 @@ def test_the_study_is_registered_with_its_cases():
     assert [c.tag("r_over_t") for c in fillet_sweep()] == [0.25 * i for i in range(9)]
 
 
+@pytest.mark.slow
 def test_quick_sweep_changes_the_sign_of_dk_dp(tmp_path):
     out = tmp_path / "sweep"
     assert main(["study", "fillet-sweep", "--quick", "--jobs", "2", "--quiet",

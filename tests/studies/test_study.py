@@ -38,6 +38,7 @@ def test_case_keys_cover_every_input():
     assert Case(a.particle, a.model, (0.0, 2.5), a.mesh_size, a.seed).key() != a.key()
 
 
+@pytest.mark.slow
 def test_killed_study_resumes_without_recomputing(tmp_path):
     """Terminate a study after its first case is stored, resume it: the stored cases are
     not recomputed (their files untouched) and the results equal an uninterrupted run."""
@@ -76,6 +77,7 @@ def test_killed_study_resumes_without_recomputing(tmp_path):
     assert stored["inputs"]["version"] and stored["wall_time_s"] > 0
 
 
+@pytest.mark.slow
 def test_study_command_tabulates_caches_and_rerenders(tmp_path, monkeypatch, capsys):
     """`inflatables study` on a two-case study (registered for the test): tables, figures,
     and a second run served from the cache."""
@@ -102,6 +104,7 @@ def test_study_command_tabulates_caches_and_rerenders(tmp_path, monkeypatch, cap
     assert time.perf_counter() - start < 5.0  # cached: only the tables and figures
 
 
+@pytest.mark.slow
 def test_type_ii_paper_study_has_every_labelled_particle():
     from inflatables.studies.type_ii_paper import TYPE_II_LABELS, type_ii_paper, type_ii_particle
 
@@ -137,6 +140,7 @@ def test_a_case_without_result_is_reported_not_tabulated(tmp_path, monkeypatch, 
         assert [r["case"] for r in csv.DictReader(fh)] == [good.label]
 
 
+@pytest.mark.slow
 def test_type_ii_report_with_measured_curves(tmp_path, monkeypatch):
     """`inflatables study type-ii-paper --experiments PATH` (one coarse case, registered
     for the test): report.html with Figs. 7 and 8 and the measured curve of the label
@@ -192,6 +196,7 @@ def test_retry_failed_recomputes_only_the_cached_failures(tmp_path):
     assert again[0] == first[0] and "failed" in again[1]
 
 
+@pytest.mark.slow
 def test_a_study_says_what_it_will_compute_and_how_long(tmp_path, monkeypatch, capsys):
     from inflatables import studies
     from inflatables.cli import main
@@ -208,6 +213,7 @@ def test_a_study_says_what_it_will_compute_and_how_long(tmp_path, monkeypatch, c
     assert "2 cases, 0 to compute (2 cached)" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_a_study_with_a_fitted_material_reports_its_band(tmp_path, monkeypatch, capsys):
     """`inflatables study NAME --material FILE --uncertainty`: the continuum case runs
     with the file's material and one more cached case per fitted constant; k0 is

@@ -46,6 +46,7 @@ def test_study_has_the_papers_cases():
     assert len({pc.case.key() for pc in cases}) == len(cases)
 
 
+@pytest.mark.slow
 def test_report_figures_and_tables_are_written(quick_run):
     out = quick_run / "out"
     for name in FIGURES:
@@ -103,6 +104,7 @@ def test_agreement_table(quick_run):
     assert all(0 < float(r["rms_k_over_k0"]) < 0.2 for r in rows)
 
 
+@pytest.mark.slow
 def test_rerender_reads_every_case_from_the_cache(quick_run):
     out = quick_run / "again"
     args = ["reproduce", "--quick", "--jobs", "2", "--quiet", "--out", str(out),

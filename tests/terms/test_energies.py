@@ -131,6 +131,7 @@ def test_cavity_volume_matches_analytic(paper_particle, coarse_mesh, default_mes
     assert errors[1] < errors[0] / 2.5  # second-order convergence in h
 
 
+@pytest.mark.slow
 def test_cavity_volume_with_fillets_converges():
     from inflatables.geometry import TypeI
     from inflatables.meshing import mesh_particle

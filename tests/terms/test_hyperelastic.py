@@ -26,6 +26,7 @@ LAWS = [
 ]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("material", LAWS, ids=lambda m: m.law)
 def test_hyperelastic_gradient_and_hessian(p2_block, rng, material):
     term = hyperelastic(p2_block, Material(material.law, material.constants, kappa_ratio=10))
@@ -70,6 +71,7 @@ def test_thick_sphere_inflation_matches_the_closed_form():
         assert abs(thick_sphere_pressure(stretch, inner, outer, mu) / p - 1) < 2e-3
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "material",
     [LAWS[2], Material("ogden", (0.02, 2.0, 0.005, -1.5))],
