@@ -364,3 +364,14 @@ def test_an_atlas_band_is_never_narrower_than_its_cross_validated_error():
     text = atlas_warning(few)
     assert text is not None and "holds only 5 designs, too few to trust" in text
     assert "every band is widened to at least that error" in text
+
+
+def test_design_exits_4_when_no_design_meets_the_targets(tmp_path, capsys):
+    """Issue 29: an impossible target printed "closest reachable" and exited 0."""
+    out = tmp_path / "d"
+    code = main(["design", "--particle", "I", "--target", "k_over_k0@1psi=5+-0.01",
+                 "--verify", "0", "--quiet", "--out", str(out)])  # fmt: skip
+    assert code == 4
+    assert "no particle within the bounds meets every target" in capsys.readouterr().err
+    rows = list(csv.DictReader((out / "candidates.csv").open()))
+    assert rows and all(r["predicted_meets_targets"] == "false" for r in rows)

@@ -85,6 +85,25 @@ def test_analyze_command_summarises_samples_and_repeats(tmp_path, rng, capsys):
     assert (out / "k_vs_p.png").stat().st_size > 10_000 and (out / "tests.csv").exists()
 
 
+def test_forces_in_mn_read_as_n_are_warned_about(tmp_path, rng, capsys):
+    """Issue 29: forces in mN labelled N gave k = 290 N/mm without a word. The summary is
+    still written (the data may be what they say), with a warning naming the unit."""
+    data = tmp_path / "tests"
+    data.mkdir()
+    for p in (0.0, 0.5):
+        d, f = synthetic(rng, k=0.14, noise=0.001)
+        _write_test(data / f"p{p}.csv", d, 1000 * f, p, "a", 1)
+    assert main(["analyze", str(data), "--out", str(tmp_path / "fit"), "--quiet"]) == 0
+    err = capsys.readouterr().err
+    assert "warning: the measured k = 140" in err and "outside 0.001-20 N/mm" in err
+    assert "forces in mN read as N" in err
+    for p in (0.0, 0.5):
+        d, f = synthetic(rng, k=0.14, noise=0.001)
+        _write_test(data / f"p{p}.csv", d, f, p, "a", 1)
+    assert main(["analyze", str(data), "--out", str(tmp_path / "fit"), "--quiet"]) == 0
+    assert "warning" not in capsys.readouterr().err
+
+
 @pytest.mark.parametrize(
     "rows, words",
     [

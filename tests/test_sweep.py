@@ -325,3 +325,25 @@ def test_near_their_limit_designs_get_the_error_bar_they_need(tmp_path, monkeypa
         m.setattr(Surrogate, "calibrate_near_limit", lambda self, folds=5: 1 / 0)
         again, _ = _ballooning_surrogate()
         assert again.fit_cached(tmp_path / "fits", folds=5).near_limit == first.near_limit
+
+
+def test_a_design_that_cannot_be_meshed_fails_with_why_and_a_mesh_none_can_take_is_refused(
+    tmp_path, capsys
+):  # fmt: skip
+    """Issue 29: ``--mesh-per-t 2`` raised "mesh_size = 4 mm: too coarse" from a worker, a
+    traceback on every rerun. A case whose mesh its particle cannot take is a ``failed``
+    outcome with the reason (nothing run); a mesh no design of the sweep can take is
+    refused before anything starts."""
+    from inflatables.geometry import TypeI
+    from inflatables.study import Case, run_case
+
+    flat = TypeI.from_ratios(r_over_t=0.0, h_over_t=3.0)  # H = 6 mm: at most 3 mm
+    result = run_case(Case(flat, ContinuumModel(), (0.0, 3.0), mesh_size=4.0))
+    assert result["failed"].startswith("cannot be meshed: mesh_size = 4 mm: too coarse")
+    assert "table" not in result
+    out = tmp_path / "S"
+    code = main(["sweep", "--particle", "I", "--n", "4", "--mesh-per-t", "5", "--pressures",
+                 "0,0.5psi", "--out", str(out)])  # fmt: skip
+    err = capsys.readouterr().err
+    assert code == 2 and "--mesh-per-t 5: no design can be meshed at 10 mm" in err
+    assert not out.exists()

@@ -132,13 +132,13 @@ def run(args: argparse.Namespace) -> int:
             return EXIT_BAD_INPUT
         for warning in data_warnings(data):
             print(f"inflatables material fit: warning: {warning}", file=sys.stderr)
-        errors, warnings = fit_problems(result)
-        if errors:
-            print(f"inflatables material fit: error: {'; '.join(errors)}; nothing was "
+        refusals, cautions = fit_problems(result)
+        if refusals:
+            print(f"inflatables material fit: error: {'; '.join(refusals)}; nothing was "
                   "written", file=sys.stderr)  # fmt: skip
             return EXIT_FAILED
-        for warning in warnings:
-            print(f"inflatables material fit: warning: {warning}", file=sys.stderr)
+        for caution in cautions:
+            print(f"inflatables material fit: warning: {caution}", file=sys.stderr)
         name = args.name or Path(args.out).resolve().name
         sources = sorted({d.source for d in data})
         source = args.source or f"inflatables material fit of {', '.join(sources)}"
