@@ -42,7 +42,7 @@ def test_a_wait_on_workers_sees_the_request():
         os.kill(os.getpid(), signal.SIGTERM)
         with pytest.raises(interrupts.Interrupted):
             list(interrupts.as_completed([slow, fast]))
-        assert time.perf_counter() - start < 1.0  # within a poll, not after the slow one
+        assert time.perf_counter() - start < 2.5  # within a poll (0.2 s), before the 3 s one
 
 
 def test_as_completed_yields_every_future():

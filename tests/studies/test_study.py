@@ -20,6 +20,10 @@ from inflatables.study import Case, run_study
 HERE = Path(__file__).resolve().parent
 
 
+def _must_not_run(*args, **kwargs):
+    raise AssertionError("a case was computed that the cache holds")
+
+
 def small_cases() -> list[Case]:
     """Four quick spring-network cases (2 mm mesh, 0 and 2 kPa; a few seconds each)."""
     return [
@@ -70,8 +74,10 @@ def test_killed_study_resumes_without_recomputing(tmp_path):
         assert np.allclose(a["table"]["k_N_per_mm"], b["table"]["k_N_per_mm"], rtol=1e-9)
         assert np.allclose(np.concatenate(a["forces"]), np.concatenate(b["forces"]), rtol=1e-9)
     start = time.perf_counter()
-    again = run_study(small_cases(), cache, jobs=2)
-    assert time.perf_counter() - start < 1.0  # a finished study re-renders at once
+    with pytest.MonkeyPatch.context() as patch:  # a finished study computes nothing
+        patch.setattr("inflatables.study.run_case", _must_not_run)
+        again = run_study(small_cases(), cache, jobs=2)
+    assert time.perf_counter() - start < 5.0  # read back at once (0.1 s idle, 5 s: loaded)
     assert [r["label"] for r in again] == [c.label for c in small_cases()]
     stored = json.loads((cache / f"{small_cases()[0].key()}.json").read_text())
     assert stored["inputs"]["version"] and stored["wall_time_s"] > 0
@@ -100,8 +106,9 @@ def test_study_command_tabulates_caches_and_rerenders(tmp_path, monkeypatch, cap
     assert (out / "k_over_k0.png").stat().st_size > 10_000 and (out / "radius.png").exists()
     assert len(list((tmp_path / "tiny.cache").glob("*.json"))) == 2
     start = time.perf_counter()
+    monkeypatch.setattr("inflatables.study.run_case", _must_not_run)
     assert main(["study", "tiny", "--out", str(out), "--quiet"]) == 0
-    assert time.perf_counter() - start < 5.0  # cached: only the tables and figures
+    assert time.perf_counter() - start < 15.0  # cached: only the tables and figures
 
 
 @pytest.mark.slow
