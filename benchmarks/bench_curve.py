@@ -17,10 +17,10 @@ import time
 
 import numpy as np
 
-from inflatables.geometry import TypeI
-from inflatables.meshing import mesh_particle
+from inflatables.experiment.protocol import Protocol, run_curve
+from inflatables.geometry.meshing import mesh_particle
+from inflatables.geometry.particles import TypeI
 from inflatables.models.network import SpringModel
-from inflatables.protocol import Protocol, run_curve
 from inflatables.solvers import SolverOptions
 from inflatables.units import PSI_IN_KPA
 

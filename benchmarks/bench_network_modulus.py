@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import time
 
-from inflatables.calibration import uniaxial_block_test
+from inflatables.models.network_modulus import uniaxial_block_test
 from inflatables.terms.springs import spring_network
 
 

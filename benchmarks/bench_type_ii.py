@@ -18,9 +18,9 @@ import os
 import resource
 import time
 
+from inflatables.experiment.simulate import simulate
 from inflatables.models.continuum import ContinuumModel
 from inflatables.models.network import SpringModel
-from inflatables.simulation import simulate
 from inflatables.solvers import SolverOptions
 from inflatables.studies.type_ii_paper import FULL_MESH_MM, TYPE_II_LABELS, type_ii_particle
 

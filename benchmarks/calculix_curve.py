@@ -24,14 +24,14 @@ from pathlib import Path
 
 import numpy as np
 
-from inflatables.analysis import fit_stiffness
-from inflatables.decks import export_inp, read_calculix_dat
-from inflatables.geometry import TypeI
-from inflatables.materials import Material
-from inflatables.meshing import mesh_particle
+from inflatables.experiment.analysis import fit_stiffness
+from inflatables.experiment.simulate import pressures_mpa
+from inflatables.export.decks import export_inp, read_calculix_dat
+from inflatables.geometry.meshing import mesh_particle
+from inflatables.geometry.particles import TypeI
+from inflatables.materials.material import Material
 from inflatables.models.contact import FlatContact
 from inflatables.models.continuum import ContinuumModel
-from inflatables.simulation import pressures_mpa
 from inflatables.terms.pressure import cavity_volume
 
 

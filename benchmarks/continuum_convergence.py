@@ -20,12 +20,12 @@ import argparse
 import time
 from dataclasses import replace
 
-from inflatables.geometry import TypeI
-from inflatables.materials import PRESETS
-from inflatables.meshing import mesh_particle
+from inflatables.experiment.protocol import Protocol, run_curve
+from inflatables.geometry.meshing import mesh_particle
+from inflatables.geometry.particles import TypeI
+from inflatables.materials.files import PRESETS
 from inflatables.models.contact import FlatContact
 from inflatables.models.continuum import ContinuumModel
-from inflatables.protocol import Protocol, run_curve
 from inflatables.solvers import SolverOptions
 from inflatables.units import PSI_IN_KPA
 

@@ -12,17 +12,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from inflatables.energy import Total
-from inflatables.materials import PRESETS, Material
+from inflatables.core.energy import Total
+from inflatables.geometry.specimens import mesh_block, mesh_spherical_shell, thick_sphere_pressure
+from inflatables.materials.files import PRESETS
+from inflatables.materials.homogeneous import uniaxial_nominal_stress
+from inflatables.materials.material import Material
 from inflatables.solvers import newton_minimize
 from inflatables.terms.hyperelastic import hyperelastic
 from inflatables.terms.pressure import PressureLoad, cavity_volume
-from inflatables.verification import (
-    mesh_block,
-    mesh_spherical_shell,
-    thick_sphere_pressure,
-    uniaxial_nominal_stress,
-)
 
 LAWS = [
     PRESETS["paper-neo-hookean"],

@@ -29,10 +29,9 @@ from pathlib import Path
 
 import numpy as np
 
-from inflatables.experiments import agreement, load_type_i
-from inflatables.fabrication import Fabrication
-from inflatables.geometry import TypeI
-from inflatables.inverse import (
+from inflatables.experiment.protocol import worker_init
+from inflatables.geometry.particles import TypeI
+from inflatables.identify.inverse import (
     CalibrationError,
     Setup,
     Target,
@@ -41,8 +40,9 @@ from inflatables.inverse import (
     parameter_kinds,
     run_forward,
 )
-from inflatables.materials import PRESETS
-from inflatables.protocol import worker_init
+from inflatables.materials.files import PRESETS
+from inflatables.measured.authors import agreement, load_type_i
+from inflatables.models.fabrication import Fabrication
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT.parent / "shared" / "reference" / "Inflatable-particles"

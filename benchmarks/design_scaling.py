@@ -17,7 +17,7 @@ from __future__ import annotations
 import argparse
 
 from inflatables import ContinuumModel, TypeI, simulate
-from inflatables.design import scaled_protocol
+from inflatables.design.problem import scaled_protocol
 from inflatables.units import psi_to_kpa
 
 DESIGNS = ({"r_over_t": 1.0, "R_over_t": 5.0, "h_over_t": 5.0},

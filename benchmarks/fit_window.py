@@ -16,7 +16,7 @@ from collections import defaultdict
 
 import numpy as np
 
-from inflatables.analysis import fit_stiffness
+from inflatables.experiment.analysis import fit_stiffness
 
 
 def main(folders) -> None:

@@ -25,8 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
-from inflatables.designspace import RATIOS
-from inflatables.surrogate import Surrogate, design_quantities
+from inflatables.design.space import RATIOS
+from inflatables.design.surrogate import Surrogate, design_quantities
 
 
 def _table(path: Path) -> dict[str, list]:

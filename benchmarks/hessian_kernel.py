@@ -22,9 +22,10 @@ from dataclasses import replace
 import numba
 import numpy as np
 
-from inflatables.geometry import TypeI
-from inflatables.materials import PRESETS, Material
-from inflatables.meshing import mesh_particle
+from inflatables.geometry.meshing import mesh_particle
+from inflatables.geometry.particles import TypeI
+from inflatables.materials.files import PRESETS
+from inflatables.materials.material import Material
 from inflatables.terms.hyperelastic import hyperelastic
 
 

@@ -54,9 +54,9 @@ import cvxopt  # noqa: E402
 import cvxopt.cholmod  # noqa: E402
 
 from inflatables import PRESETS, ContinuumModel, TypeI  # noqa: E402
-from inflatables.elements import TET10_EDGES, triangle_rule  # noqa: E402
-from inflatables.energy import Total  # noqa: E402
-from inflatables.meshing import mesh_particle  # noqa: E402
+from inflatables.core.elements import TET10_EDGES, triangle_rule  # noqa: E402
+from inflatables.core.energy import Total  # noqa: E402
+from inflatables.geometry.meshing import mesh_particle  # noqa: E402
 from inflatables.models.contact import FlatContact  # noqa: E402
 from inflatables.solvers import dof_permutation  # noqa: E402
 from inflatables.solvers.linear import Cholesky, fill_reducing_ordering  # noqa: E402

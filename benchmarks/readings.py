@@ -27,13 +27,14 @@ from pathlib import Path
 
 import numpy as np
 
-from inflatables.experiments import agreement, load_type_i
-from inflatables.geometry import TypeI
-from inflatables.materials import PRESETS, Material
-from inflatables.meshing import mesh_particle
+from inflatables.experiment.protocol import PressureLimitError, Protocol, run_curve
+from inflatables.geometry.meshing import mesh_particle
+from inflatables.geometry.particles import TypeI
+from inflatables.materials.files import PRESETS
+from inflatables.materials.material import Material
+from inflatables.measured.authors import agreement, load_type_i
 from inflatables.models.contact import FlatContact
 from inflatables.models.continuum import ContinuumModel
-from inflatables.protocol import PressureLimitError, Protocol, run_curve
 from inflatables.solvers import SolverOptions
 from inflatables.units import kpa_to_psi, mpa_to_kpa, parse_pressures
 

@@ -24,8 +24,8 @@ from pathlib import Path
 import numpy as np
 from heldout_error import held_out, scores
 
-from inflatables.design import load_atlas
-from inflatables.surrogate import RECIPE, Surrogate
+from inflatables.design.problem import load_atlas
+from inflatables.design.surrogate import RECIPE, Surrogate
 
 
 def main() -> None:

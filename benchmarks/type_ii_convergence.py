@@ -18,8 +18,8 @@ from pathlib import Path
 import numpy as np
 
 from inflatables.models.continuum import ContinuumModel
+from inflatables.studies.runner import Case, run_study
 from inflatables.studies.type_ii_paper import TYPE_II_LABELS, type_ii_particle
-from inflatables.study import Case, run_study
 from inflatables.units import psi_to_kpa
 
 

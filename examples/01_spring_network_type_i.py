@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from inflatables import SpringModel, TypeI, simulate
-from inflatables.experiments import DataError, agreement, load_type_i
+from inflatables.measured.authors import DataError, agreement, load_type_i
 
 DATA = Path(__file__).resolve().parents[2] / "shared" / "reference" / "Inflatable-particles"
 

@@ -18,10 +18,11 @@ import argparse
 import numpy as np
 
 from inflatables import PRESETS, ContinuumModel, Material, TypeI, simulate
+from inflatables.geometry.specimens import mesh_block
+from inflatables.materials.homogeneous import uniaxial_nominal_stress
 from inflatables.solvers import newton_minimize
 from inflatables.terms.hyperelastic import hyperelastic
 from inflatables.units import mpa_to_kpa
-from inflatables.verification import mesh_block, uniaxial_nominal_stress
 
 OGDEN = Material("ogden", (0.029, 2.0, 0.0005, -2.0), source="example 5")
 

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from inflatables import threads
-from inflatables.geometry import TypeI
-from inflatables.meshing import mesh_particle
-from inflatables.verification import mesh_block
+from inflatables.geometry.meshing import mesh_particle
+from inflatables.geometry.particles import TypeI
+from inflatables.geometry.specimens import mesh_block
 
 if os.environ.get("PYTEST_XDIST_WORKER"):
     # ``pytest -n auto`` runs one test process per core: each computes on one thread, as

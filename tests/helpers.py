@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from inflatables.meshing import mesh_particle
+from inflatables.geometry.meshing import mesh_particle
 
 REFERENCE = Path(__file__).resolve().parents[2] / "shared" / "reference"
 
@@ -47,9 +47,9 @@ def sampled_dofs(rng, x, mask=None, count=60):
 def eighth_and_full_k0(spec, mesh_size: float) -> tuple[float, float]:
     """k0 (N/mm) of the continuum model on an eighth mesh and on the same mesh mirrored
     whole, over one 0.35 mm compression step, each to |F| < 1e-10 N."""
-    from inflatables.mesh import mirror_eighth
+    from inflatables.core.mesh import mirror_eighth
+    from inflatables.experiment.protocol import Protocol, run_curve
     from inflatables.models.continuum import ContinuumModel
-    from inflatables.protocol import Protocol, run_curve
     from inflatables.solvers import SolverOptions
 
     eighth = mesh_particle(spec, mesh_size, order=2, symmetry="eighth")

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 from sklearn.gaussian_process import GaussianProcessRegressor
 
-from inflatables.adaptive import _columns, select
-from inflatables.designspace import DesignSpace
-from inflatables.surrogate import Surrogate
+from inflatables.design.adaptive import _columns, select
+from inflatables.design.space import DesignSpace
+from inflatables.design.surrogate import Surrogate
 
 
 def _surrogate(x: np.ndarray) -> Surrogate:

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from inflatables.analysis import fit_stiffness, particle_size, top_fraction_mean
-from inflatables.geometry import TypeI
-from inflatables.mesh import mirror_eighth
-from inflatables.meshing import mesh_particle
+from inflatables.core.mesh import mirror_eighth
+from inflatables.experiment.analysis import fit_stiffness, particle_size, top_fraction_mean
+from inflatables.geometry.meshing import mesh_particle
+from inflatables.geometry.particles import TypeI
 
 
 def test_stiffness_fit():
@@ -37,7 +37,7 @@ def test_plane_section_of_the_eighth_is_the_exact_cross_section():
     """y = 0 is a symmetry plane of the eighth: its cut is the quarter profile, whose area
     is R H/2 - (R - t)(H/2 - t) = 26 mm^2 for r/t = 0; a cut of the mirrored whole mesh
     through the same plane gives four times it."""
-    from inflatables.analysis import plane_section
+    from inflatables.experiment.analysis import plane_section
 
     spec = TypeI()
     eighth = mesh_particle(spec, 2.0, order=2, symmetry="eighth")

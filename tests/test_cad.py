@@ -8,10 +8,17 @@ import math
 import numpy as np
 import pytest
 
-from inflatables.cad import Inlet, enclosed_volume, export_cad, is_watertight, read_stl, section
 from inflatables.cli import main
-from inflatables.geometry import TypeI, TypeII
-from inflatables.meshing import gmsh_session
+from inflatables.export.cad import (
+    Inlet,
+    enclosed_volume,
+    export_cad,
+    is_watertight,
+    read_stl,
+    section,
+)
+from inflatables.geometry.meshing import gmsh_session
+from inflatables.geometry.particles import TypeI, TypeII
 
 
 def _step_volume(path) -> float:

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from inflatables.calibration import network_block_test
+from inflatables.geometry.specimens import mesh_block
+from inflatables.models.network_modulus import network_block_test
 from inflatables.terms.springs import affine_modulus, spring_network
-from inflatables.verification import mesh_block
 
 
 def test_affine_modulus_is_ns_ul_over_6():
@@ -37,7 +37,7 @@ def test_block_modulus_scales_as_inverse_volume_per_spring():
 
 @pytest.mark.parametrize("a", [0.0, 1.0])
 def test_modulus_does_not_depend_on_a_at_small_strain(a):
-    from inflatables.calibration import uniaxial_block_test
+    from inflatables.models.network_modulus import uniaxial_block_test
 
     test = uniaxial_block_test(lambda m: spring_network(m, a=a, u_l=1.0), 6.0, 1.5)
     ref = uniaxial_block_test(lambda m: spring_network(m, a=1.0, u_l=1.0), 6.0, 1.5)

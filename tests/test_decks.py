@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from inflatables.cli import main
-from inflatables.decks import ABAQUS_TET10, check_deck, element_faces, read_calculix_dat
-from inflatables.geometry import TypeI
-from inflatables.meshing import mesh_particle
+from inflatables.export.decks import ABAQUS_TET10, check_deck, element_faces, read_calculix_dat
+from inflatables.geometry.meshing import mesh_particle
+from inflatables.geometry.particles import TypeI
 from inflatables.terms.pressure import cavity_volume
 
 #: The cross-checked case: r/t = 2, 2 mm eighth mesh, neo-Hookean 30 kPa with K = 20 mu

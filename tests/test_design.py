@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from inflatables.cli import main
-from inflatables.design import (
+from inflatables.design.problem import (
     DesignError,
     Fabrication,
     Problem,
@@ -25,8 +25,8 @@ from inflatables.design import (
     shipped_atlas,
     with_design,
 )
-from inflatables.designspace import DesignSpace
-from inflatables.surrogate import Surrogate
+from inflatables.design.space import DesignSpace
+from inflatables.design.surrogate import Surrogate
 from inflatables.units import psi_to_kpa
 
 PSI = float(psi_to_kpa(1.0))
@@ -49,7 +49,7 @@ def test_targets_parse_every_form_with_units():
 def test_two_bounds_on_one_quantity_are_one_target():
     """Issue 29: ``>=0.8`` and ``<=1.2`` on k/k0 at 1 psi (however the pressure is written)
     are the interval 0.8-1.2, one column; bounds that leave no value are refused."""
-    from inflatables.design import merge_targets
+    from inflatables.design.problem import merge_targets
 
     both = merge_targets([parse_target("k_over_k0@1psi>=0.8"), parse_target("k0_N_per_mm=0.1:0.2"),
                           parse_target("k_over_k0@6.894757kPa<=1.2")])  # fmt: skip
@@ -190,7 +190,7 @@ def test_the_scaled_protocol_makes_the_atlas_scale_free():
     with t: closure t, steps 0.175 t; meshes of size t): the same within the meshes'
     scatter (measured 0.2-0.4% on k0/t; under the fixed 2 mm closure it moves by 30%)."""
     from inflatables.models.continuum import ContinuumModel
-    from inflatables.study import Case, run_case
+    from inflatables.studies.runner import Case, run_case
 
     assert scaled_protocol(2.0) == ()
     out = {}
@@ -341,7 +341,7 @@ def test_an_atlas_band_is_never_narrower_than_its_cross_validated_error():
     """Issue 29: a 4-design atlas gave +-0.025 where its own cross-validation measured 0.28.
     The shipped atlas's std of k/k0 at 1 psi is at least its k-fold RMS error everywhere;
     a surrogate without that floor predicts the same means."""
-    from inflatables.design import atlas_warning
+    from inflatables.design.problem import atlas_warning
 
     s = load_atlas("I")
     q = next(q for q in s.quantities if q.startswith("k_over_k0@6.89"))

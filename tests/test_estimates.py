@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from inflatables.estimates import Estimate, check, estimate, nodes
-from inflatables.geometry import TypeI
-from inflatables.meshing import mesh_particle
+from inflatables.experiment.estimates import Estimate, check, estimate, nodes
+from inflatables.geometry.meshing import mesh_particle
+from inflatables.geometry.particles import TypeI
 from inflatables.studies.type_ii_paper import type_ii_paper, type_ii_particle
 
 
@@ -35,7 +35,7 @@ def test_the_paper_curve_is_minutes_and_the_quick_type_ii_study_a_few():
     spec = TypeI.from_ratios(r_over_t=0.0)
     curve = estimate(spec, order=2, mesh_size=1.0, pressures=11, closures=6, jobs=2)
     assert 60 < curve.seconds < 600  # measured 246 s on 2 cores
-    from inflatables.estimates import estimate_case
+    from inflatables.experiment.estimates import estimate_case
 
     quick = sum(estimate_case(c).seconds for c in type_ii_paper(quick=True))
     assert quick / 2 < 300  # --jobs 2: a few minutes (measured 4 min with --jobs 1)
@@ -45,8 +45,8 @@ def test_the_estimate_says_when_the_kernels_must_be_compiled_first(tmp_path, mon
     """Issue 29: the first run after installing said 3 s and took 15 s (Numba compiling).
     On an empty cache the estimate adds the compile time and says why; on a cache that
     holds the model's kernels it adds nothing."""
-    from inflatables.estimates import COMPILE, compile_seconds, estimate
-    from inflatables.geometry import TypeI
+    from inflatables.experiment.estimates import COMPILE, compile_seconds, estimate
+    from inflatables.geometry.particles import TypeI
 
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
     assert compile_seconds(2) == COMPILE[2][0] and compile_seconds(1) == COMPILE[1][0]

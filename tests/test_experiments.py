@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from helpers import REFERENCE
-from inflatables.experiments import DataError, Measured, agreement, load_k_vs_p, load_type_i
+from inflatables.measured.authors import DataError, Measured, agreement, load_k_vs_p, load_type_i
 from inflatables.units import PSI_IN_KPA
 
 HEADER = "#pressure(psi), radius, err, stiffness (N/mm), error 2mm displacement\n"
@@ -63,7 +63,7 @@ def test_agreement_measures():
 def test_type_ii_formats(tmp_path):
     """The authors' type II layout: label key with trailing comments, mean_<L>.txt files
     whose commented-out data rows are comments."""
-    from inflatables.experiments import load_type_ii
+    from inflatables.measured.authors import load_type_ii
 
     folder = tmp_path / "Experimental data" / "Type II particles"
     folder.mkdir(parents=True)
@@ -107,7 +107,7 @@ def test_experiments_have_the_same_sign_of_dk_dp(r_over_t, fillet, sign):
 
 
 def test_measured_curves_load_from_an_analyze_summary(tmp_path):
-    from inflatables.experiments import load_measured
+    from inflatables.measured.authors import load_measured
 
     f = tmp_path / "summary.csv"
     f.write_text("pressure_psi,k_N_per_mm,k_std_N_per_mm\n0,0.14,0.002\n0.5,0.12,0.002\n")
@@ -126,7 +126,7 @@ def test_the_label_key_as_published_with_its_uncommented_header(tmp_path):
     """The real ``particle_label-key.txt`` starts with an uncommented header line (issue 29:
     it stopped ``study type-ii-paper`` at line 1), has tabs, trailing comments and no final
     newline; a non-numeric line after the data started is still an error."""
-    from inflatables.experiments import load_label_key
+    from inflatables.measured.authors import load_label_key
 
     path = tmp_path / "particle_label-key.txt"
     path.write_text("Particle label, r/t, Ra/t, R/t, H/t\nA\t1.5\t6\t10\t5\n"
@@ -145,7 +145,7 @@ def test_the_label_key_as_published_with_its_uncommented_header(tmp_path):
 def test_the_authors_files_load_as_published():
     """Every measured file of ../shared/reference as the authors publish them: the type I
     curves, the label key (uncommented header) and the six type II curves given to us."""
-    from inflatables.experiments import load_type_ii
+    from inflatables.measured.authors import load_type_ii
 
     root = REFERENCE / "Inflatable-particles"
     if not root.exists():

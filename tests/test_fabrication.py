@@ -7,12 +7,12 @@ import math
 import numpy as np
 import pytest
 
-from inflatables.fabrication import Fabrication
-from inflatables.geometry import TypeI, TypeII
-from inflatables.materials import Material
-from inflatables.meshing import mesh_particle
+from inflatables.experiment.protocol import Protocol, run_curve
+from inflatables.geometry.meshing import mesh_particle
+from inflatables.geometry.particles import TypeI, TypeII
+from inflatables.materials.material import Material
 from inflatables.models.continuum import ContinuumModel
-from inflatables.protocol import Protocol, run_curve
+from inflatables.models.fabrication import Fabrication
 from inflatables.solvers import SolverOptions
 
 
@@ -23,7 +23,7 @@ def eighth():
 
 
 def _volumes(mesh):
-    from inflatables.mesh import tet_signed_volumes
+    from inflatables.core.mesh import tet_signed_volumes
 
     return tet_signed_volumes(mesh.nodes, mesh.tets[:, :4])
 

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from inflatables.cli import main
-from inflatables.experiments import DataError
-from inflatables.forcedisp import analyse_files, contact_point, fit_test, summarise
+from inflatables.measured.authors import DataError
+from inflatables.measured.forcedisp import analyse_files, contact_point, fit_test, summarise
 
 
 def synthetic(rng, k=0.13, contact=0.7, noise=0.002, step=0.02, travel=3.5, curvature=0.0):

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from inflatables.geometry import GeometryError, RevolvedProfile, TypeI
+from inflatables.geometry.particles import GeometryError, RevolvedProfile, TypeI
 
 
 def test_paper_defaults_and_ratios():

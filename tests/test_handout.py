@@ -16,10 +16,10 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 import pytest
 
-from inflatables.geometry import TypeI
-from inflatables.meshing import mesh_particle
+from inflatables.experiment.protocol import Compressions, Protocol, run_curve
+from inflatables.geometry.meshing import mesh_particle
+from inflatables.geometry.particles import TypeI
 from inflatables.models.continuum import ContinuumModel
-from inflatables.protocol import Compressions, Protocol, run_curve
 from inflatables.solvers.policies import Equilibrium
 from inflatables.tasks import freeze, run_frozen
 from inflatables.units import kpa_to_mpa
@@ -101,7 +101,7 @@ class _RecordingPool:
 def test_a_sweep_task_carries_only_an_index_a_pressure_and_its_own_state():
     """What the pool's task thread pickles, whenever it does: no experiment (the workers
     inherit it when forked), and a copy of the inflated state that no one else holds."""
-    from inflatables.protocol import Inflated
+    from inflatables.experiment.protocol import Inflated
 
     class Experiment:  # what Compressions reads of one
         protocol = Protocol(tuple(kpa_to_mpa(v) for v in (0.0, 1.0)))

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from inflatables.homogeneous import MODES, nominal_stress, stability, tangent
-from inflatables.laws import LAWS, get_law
+from inflatables.materials.homogeneous import MODES, nominal_stress, stability, tangent
+from inflatables.materials.laws import LAWS, get_law
 
 LAMBDA = np.linspace(0.5, 3.0, 11)
 

@@ -7,9 +7,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from inflatables.fabrication import Fabrication
-from inflatables.geometry import TypeI
-from inflatables.inverse import (
+from inflatables.geometry.particles import TypeI
+from inflatables.identify.inverse import (
     Setup,
     Target,
     apply_parameters,
@@ -18,6 +17,7 @@ from inflatables.inverse import (
     forward,
     parameter_kinds,
 )
+from inflatables.models.fabrication import Fabrication
 
 PARTICLE = TypeI.from_ratios(r_over_t=0.0)
 #: Small and quick: a 3 mm mesh, a 0.7 mm closure (two steps), two pressures.
@@ -71,7 +71,7 @@ def test_parameters_are_named_and_checked():
 
 @pytest.mark.slow
 def test_a_fit_out_of_runs_is_an_error_not_a_result():
-    from inflatables.inverse import CalibrationError
+    from inflatables.identify.inverse import CalibrationError
 
     target = Target(PARTICLE, PRESSURES, np.array([0.2, 0.15]), np.array([0.001, 0.001]))
     with pytest.raises(CalibrationError, match="max_runs = 2"):
@@ -83,7 +83,7 @@ def test_a_fit_that_does_not_reach_the_data_is_an_error_with_its_misfit():
     """Issue 29: a fit that ends far from the data (here k(p) rising by half, which no C10
     can give: C10 scales k at every pressure alike) is an error naming the misfit, not a
     material. The same fit with a looser limit is a result whose misfit is reported."""
-    from inflatables.inverse import CalibrationError
+    from inflatables.identify.inverse import CalibrationError
 
     truth = forward(SETUP, (0.036,), Target(PARTICLE, PRESSURES, np.ones(2), np.zeros(2)))
     target = Target(PARTICLE, PRESSURES, truth * [1.0, 1.5], 0.01 * truth)
@@ -115,7 +115,7 @@ def test_a_trial_point_that_balloons_is_a_rejected_step_not_the_end():
     """A forward run whose particle cannot hold a measured pressure returns NaN (the
     fit counts it as k = 0 there: a large cost its trust region steps back from); used
     directly, forward says why."""
-    from inflatables.inverse import NotHeld, run_forward
+    from inflatables.identify.inverse import NotHeld, run_forward
 
     soft = Target(PARTICLE, np.array([0.0, 40.0]), np.ones(2), np.zeros(2), label="soft")
     k = run_forward((SETUP, (0.003,), soft))

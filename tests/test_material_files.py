@@ -7,8 +7,9 @@ import json
 import numpy as np
 import pytest
 
-from inflatables.material_files import (
+from inflatables.materials.files import (
     FORMAT,
+    PRESETS,
     MaterialFile,
     MaterialFileError,
     Uncertainty,
@@ -16,7 +17,7 @@ from inflatables.material_files import (
     read_material,
     write_material,
 )
-from inflatables.materials import PRESETS, Material
+from inflatables.materials.material import Material
 
 
 def test_presets_are_files_with_a_source_and_a_band():

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from inflatables.homogeneous import nominal_stress
-from inflatables.material_fit import TestData, TestDataError, fit_material, read_test_data
+from inflatables.materials.fit import TestData, TestDataError, fit_material, read_test_data
+from inflatables.materials.homogeneous import nominal_stress
 
 TRUE_YEOH = (0.015, 0.0005, 0.00002)  # MPa
 RANGES = {"uniaxial": 4.0, "planar": 3.0, "equibiaxial": 2.5}
@@ -96,7 +96,7 @@ def test_a_fit_worse_than_a_constant_is_not_a_result_and_an_offset_is_flagged():
     """Issue 29: stress falling from 60 kPa at stretch 1 was fitted with R^2 = -1.67 and
     called stable. Now the offset at stretch 1 is flagged before the fit and R^2 < 0 is an
     error; clean data give neither."""
-    from inflatables.material_fit import data_warnings, fit_problems
+    from inflatables.materials.fit import data_warnings, fit_problems
 
     lam = np.linspace(1.0, 3.0, 15)
     falling = TestData("uniaxial", lam, (60.0 - 20.0 * (lam - 1.0)) * 1e-3, "falling.csv")

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from inflatables.geometry import TypeI
-from inflatables.mesh import boundary_faces
-from inflatables.meshing import MeshingError, mesh_particle
-from inflatables.verification import mesh_block
+from inflatables.core.mesh import boundary_faces
+from inflatables.geometry.meshing import MeshingError, mesh_particle
+from inflatables.geometry.particles import TypeI
+from inflatables.geometry.specimens import mesh_block
 
 
 def test_default_mesh_counts(default_mesh):
@@ -106,7 +106,7 @@ def test_a_crash_while_meshing_becomes_a_meshing_error_and_the_process_lives():
     runs in a forked child, so the abort is a MeshingError with its last words."""
     import os
 
-    from inflatables.meshing import MeshingError, apart
+    from inflatables.geometry.meshing import MeshingError, apart
 
     def crash():
         os.write(2, b"terminate called: Failed to reach critical value (a test)\n")

@@ -8,8 +8,8 @@ import zipfile
 import pytest
 
 from inflatables.cli import main
-from inflatables.geometry import TypeI, TypeII
-from inflatables.moulds import MouldOptions, export_moulds, moulded_volume
+from inflatables.export.moulds import MouldOptions, export_moulds, moulded_volume
+from inflatables.geometry.particles import TypeI, TypeII
 
 PARTS = {"mould_A_shell", "mould_A_core", "mould_B_sleeve_1", "mould_B_sleeve_2", "mould_B_base"}
 
@@ -75,7 +75,7 @@ def test_crossing_triangles_are_found():
     """Two interpenetrating boxes in one mesh cross; one box, or two apart, do not."""
     import trimesh
 
-    from inflatables.cad import self_intersections
+    from inflatables.export.cad import self_intersections
 
     a = trimesh.creation.box((1, 1, 1))
     b = trimesh.creation.box((1, 1, 1))

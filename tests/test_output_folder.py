@@ -17,9 +17,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from inflatables import output_folder
 from inflatables.cli import main
-from inflatables.output_folder import OutputError, reserve
+from inflatables.output import folder as output_folder
+from inflatables.output.folder import OutputError, reserve
 
 
 def measured_test(folder: Path, k: float = 0.15) -> Path:
@@ -109,7 +109,7 @@ def test_folders_written_before_outputs_were_signed_are_ours(tmp_path):
 
     import inflatables
 
-    shipped = Path(inflatables.__file__).parent / "atlases" / "I"
+    shipped = Path(inflatables.__file__).parent / "design" / "atlases" / "I"
     atlas = tmp_path / "I"
     shutil.copytree(shipped, atlas)
     assert not (atlas / "inputs.json").exists()

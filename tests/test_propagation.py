@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from inflatables import ContinuumModel, TypeI, simulate
-from inflatables.material_files import Uncertainty
-from inflatables.materials import Material
-from inflatables.propagation import material_band
+from inflatables.identify.propagation import material_band
+from inflatables.materials.files import Uncertainty
+from inflatables.materials.material import Material
 
 
 @pytest.fixture(scope="module")

@@ -8,13 +8,9 @@ import csv
 import numpy as np
 import pytest
 
-from inflatables import protocol as protocol_module
 from inflatables.cli import main
-from inflatables.geometry import TypeI
-from inflatables.meshing import mesh_particle
-from inflatables.models.continuum import ContinuumModel
-from inflatables.models.network import SpringModel
-from inflatables.protocol import (
+from inflatables.experiment import protocol as protocol_module
+from inflatables.experiment.protocol import (
     Compressions,
     Inflated,
     PressureLimitError,
@@ -25,6 +21,10 @@ from inflatables.protocol import (
     inflate,
     run_curve,
 )
+from inflatables.geometry.meshing import mesh_particle
+from inflatables.geometry.particles import TypeI
+from inflatables.models.continuum import ContinuumModel
+from inflatables.models.network import SpringModel
 from inflatables.solvers import SolverOptions
 from inflatables.units import PSI_IN_KPA, kpa_to_mpa
 
@@ -157,7 +157,7 @@ def test_limit_point_is_recognised_from_the_pressure_volume_path():
     """A thin neo-Hookean balloon, p = 2 mu (t/R)(1/l - 1/l^7), has its pressure maximum at
     l = 7^(1/6) = 1.383: approaching it, dp/dV -> 0 and the diagnosis says limit point;
     far from it, it does not."""
-    from inflatables.protocol import _limit_diagnosis
+    from inflatables.experiment.protocol import _limit_diagnosis
 
     lam = np.linspace(1.0, 1.37, 12)
     p = 2 * 0.03 * 0.1 * (1 / lam - lam**-7)
@@ -281,7 +281,7 @@ def test_one_moving_plate_gives_the_same_forces(paper_particle, coarse_mesh):
 
 
 def test_one_moving_plate_needs_both_plates_simulated(paper_particle):
-    from inflatables.meshing import mesh_particle
+    from inflatables.geometry.meshing import mesh_particle
     from inflatables.models.continuum import ContinuumModel
 
     mesh = mesh_particle(paper_particle, 3.0, seed=0, order=2, symmetry="eighth")

@@ -6,11 +6,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from inflatables import study
-from inflatables.geometry import TypeI
+from inflatables.geometry.particles import TypeI
 from inflatables.models.continuum import ContinuumModel
 from inflatables.models.network import SpringModel
-from inflatables.study import Case, in_cache, run_study
+from inflatables.studies import runner as study
+from inflatables.studies.runner import Case, in_cache, run_study
 
 #: k (N/mm) at 0 and 2 kPa of REFERENCE_CASES under each results schema. When a change
 #: moves them, bump RESULTS_SCHEMA, add the new values here and a line to CHANGELOG.md.

@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 from inflatables.cli import main
-from inflatables.designspace import DesignSpace, parse_bounds
+from inflatables.design.space import DesignSpace, parse_bounds
+from inflatables.design.sweep import Sweep, atlas_rows, outcome_rows, run_sweep
+from inflatables.experiment.simulate import pressures_mpa
 from inflatables.models.continuum import ContinuumModel
-from inflatables.simulation import pressures_mpa
-from inflatables.sweep import Sweep, atlas_rows, outcome_rows, run_sweep
 from inflatables.units import mpa_to_kpa
 
 
@@ -86,7 +86,7 @@ def test_a_tiny_sweep_on_a_local_cluster_equals_local_processes(tmp_path, capsys
     # resumed: everything from the cache, nothing computed, no cluster started
     capsys.readouterr()
     again = argv[:-1] + [str(tmp_path / "again"), "--cache", str(tmp_path / "atlas.cache")]
-    import inflatables.sweep
+    import inflatables.design.sweep
 
     def no_cluster(*args, **kwargs):
         raise AssertionError("a cluster was started with nothing to compute")
@@ -102,7 +102,7 @@ def test_a_tiny_sweep_on_a_local_cluster_equals_local_processes(tmp_path, capsys
 
 
 def test_the_surrogate_learns_a_smooth_function_and_says_how_well(tmp_path):
-    from inflatables.surrogate import Surrogate
+    from inflatables.design.surrogate import Surrogate
 
     space = DesignSpace("I")
     x = space.scaled(space.unit_sample(48, seed=1))
@@ -136,7 +136,7 @@ def test_a_kept_fit_gives_the_same_predictions_without_optimising(tmp_path, monk
     """fit_cached: the first call fits and keeps the hyperparameters and k-fold errors
     under the data's fingerprint; the same data again reads them (the same predictions
     to the bit, no optimiser run); other data, or a damaged file, is fitted anew."""
-    from inflatables.surrogate import Surrogate
+    from inflatables.design.surrogate import Surrogate
 
     space = DesignSpace("I")
     x = space.scaled(space.unit_sample(24, seed=1))
@@ -174,7 +174,7 @@ def test_recipe_2_sees_the_pillar_as_a_fraction_of_its_room_and_k_ratios_in_logs
     ratios as they are, k/k0 plain) loads as what it was fitted with."""
     import json
 
-    from inflatables.surrogate import Surrogate
+    from inflatables.design.surrogate import Surrogate
 
     space = DesignSpace("II")
     x = np.array([[1.0, 4.5, 10.0, 5.0], [0.5, 2.0, 6.0, 4.0], [2.0, 11.0, 20.0, 7.0]])
@@ -207,7 +207,7 @@ def test_recipe_2_sees_the_pillar_as_a_fraction_of_its_room_and_k_ratios_in_logs
 def test_an_atlas_from_the_cache_alone_records_the_rest_as_pending(tmp_path):
     """--cached-only computes nothing: the designs not in the cache are pending, with the
     reason; a cached one is read back as it is."""
-    from inflatables.study import Case
+    from inflatables.studies.runner import Case
 
     sweep = _tiny_sweep()
     cases = [c for c in sweep.cases() if c is not None]
@@ -251,7 +251,7 @@ def test_an_adaptive_sweep_adds_designs_where_the_surrogate_is_unsure_and_resume
     fits = tmp_path / "atlas.cache" / "fits"  # two rounds' fits and the atlas's, the pool
     assert len(list(fits.glob("*.json"))) == 3 and len(list(fits.glob("pool-*.npy"))) == 1
     again = argv[:-1] + [str(tmp_path / "again"), "--cache", str(tmp_path / "atlas.cache")]
-    from inflatables.surrogate import Surrogate
+    from inflatables.design.surrogate import Surrogate
 
     def no_fit(self):
         raise AssertionError("a resumed sweep redid what its cache keeps")
@@ -271,7 +271,7 @@ def _ballooning_surrogate(n: int = 120):
     """A type I surrogate of sweep pressures 1-4 kPa whose designs hold up to a limit
     p_lim = 1.5 + 3 u0 (u: the unit cube), smooth quantities plus a scatter of std 0.05
     at each design's last pressure (where a real particle changes fastest)."""
-    from inflatables.surrogate import Surrogate
+    from inflatables.design.surrogate import Surrogate
 
     space = DesignSpace("I")
     unit = space.unit_sample(n, seed=3)
@@ -294,7 +294,7 @@ def test_near_their_limit_designs_get_the_error_bar_they_need(tmp_path, monkeypa
     out-of-fold residuals (here 0.05 by construction), and predict adds it to designs
     likely at their last pressure only (the mean unchanged, the top pressure untouched);
     the calibration is saved with the surrogate and kept by fit_cached."""
-    from inflatables.surrogate import Surrogate
+    from inflatables.design.surrogate import Surrogate
 
     s, space = _ballooning_surrogate()
     s.fit()
@@ -334,8 +334,8 @@ def test_a_design_that_cannot_be_meshed_fails_with_why_and_a_mesh_none_can_take_
     traceback on every rerun. A case whose mesh its particle cannot take is a ``failed``
     outcome with the reason (nothing run); a mesh no design of the sweep can take is
     refused before anything starts."""
-    from inflatables.geometry import TypeI
-    from inflatables.study import Case, run_case
+    from inflatables.geometry.particles import TypeI
+    from inflatables.studies.runner import Case, run_case
 
     flat = TypeI.from_ratios(r_over_t=0.0, h_over_t=3.0)  # H = 6 mm: at most 3 mm
     result = run_case(Case(flat, ContinuumModel(), (0.0, 3.0), mesh_size=4.0))

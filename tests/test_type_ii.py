@@ -10,8 +10,8 @@ import pytest
 
 from helpers import eighth_and_full_k0
 from inflatables.cli import main
-from inflatables.geometry import GeometryError, TypeII
-from inflatables.meshing import mesh_particle
+from inflatables.geometry.meshing import mesh_particle
+from inflatables.geometry.particles import GeometryError, TypeII
 from inflatables.terms.pressure import cavity_volume
 
 #: The authors' label key (r/t, Ra/t, R/t, H/t) for three of the particles.
@@ -106,7 +106,7 @@ def test_type_ii_options_are_checked(tmp_path, capsys):
 def test_small_fillets_on_coarse_quadratic_meshes_are_remeshed_valid():
     """Particle F (1 mm cavity fillets) at 2 mm gave inverted curved tetrahedra and G
     (0.2 mm fillets) at 1 mm a detached surface triangle; both are remeshed the careful way."""
-    from inflatables.elements import reference_gradients
+    from inflatables.core.elements import reference_gradients
     from inflatables.studies.type_ii_paper import type_ii_particle
 
     for label, h in (("F", 2.0), ("G", 1.0)):

@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from . import __version__, interrupts
+from . import interrupts
 from .commands import analyze as analyze_command
 from .commands import calibrate as calibrate_command
 from .commands import design as design_command
@@ -23,6 +23,7 @@ from .commands import reproduce as reproduce_command
 from .commands import simulate as simulate_command
 from .commands import study as study_command
 from .commands import sweep as sweep_command
+from .version import __version__
 
 COMMANDS = {
     "simulate": simulate_command,

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from inflatables.cli import main
-from inflatables.homogeneous import nominal_stress
-from inflatables.material_files import read_material
+from inflatables.materials.files import read_material
+from inflatables.materials.homogeneous import nominal_stress
 
 TRUE = (0.015, 0.0005, 0.00002)  # Yeoh, MPa
 

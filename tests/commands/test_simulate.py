@@ -206,7 +206,7 @@ def test_inputs_record_what_ran_with_units(run_dir):
 
 
 def test_one_mesh_realisation_promises_no_error_bars(run_dir):
-    from inflatables.plots import error_bar_caption
+    from inflatables.output.plots import error_bar_caption
 
     assert error_bar_caption(1, "mesh realisation") == "no error bars: one mesh realisation"
     assert "over 3 mesh realisations" in error_bar_caption(3, "mesh realisation")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from inflatables.laws import LAWS
+from inflatables.materials.laws import LAWS
 
 CONSTANTS = {"neo-hookean": (0.03,), "yeoh": (0.0145, 0.0007, 0.00005),
              "mooney-rivlin": (0.02, 0.0)}  # fmt: skip

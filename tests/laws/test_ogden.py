@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 
 from helpers import finite_difference_gradient, finite_difference_hessian, sampled_dofs
-from inflatables.laws import LAWS
-from inflatables.materials import Material
+from inflatables.materials.homogeneous import uniaxial_nominal_stress
+from inflatables.materials.laws import LAWS
+from inflatables.materials.material import Material
 from inflatables.solvers import newton_minimize
 from inflatables.terms.hyperelastic import hyperelastic
-from inflatables.verification import uniaxial_nominal_stress
 
 #: Three terms with exponents of both signs (mu_i alpha_i > 0 each), MPa and -.
 THREE_TERMS = (0.02, 1.5, 0.004, 5.0, -0.001, -2.0)

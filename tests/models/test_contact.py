@@ -6,13 +6,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from inflatables.geometry import TypeI
-from inflatables.mesh import mirror_eighth
-from inflatables.meshing import mesh_particle
+from inflatables.core.mesh import mirror_eighth
+from inflatables.experiment.protocol import Protocol, run_curve
+from inflatables.geometry.meshing import mesh_particle
+from inflatables.geometry.particles import TypeI
 from inflatables.models.contact import FlatContact, RoughContact
 from inflatables.models.continuum import ContinuumModel
 from inflatables.models.network import SpringModel
-from inflatables.protocol import Protocol, run_curve
 
 K0_ONLY = Protocol((0.0,))
 

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from helpers import eighth_and_full_k0
-from inflatables.geometry import TypeI
-from inflatables.materials import Material
-from inflatables.meshing import mesh_particle
+from inflatables.geometry.meshing import mesh_particle
+from inflatables.geometry.particles import TypeI
+from inflatables.materials.material import Material
 from inflatables.models.contact import FlatContact
 from inflatables.models.continuum import ContinuumModel
 

@@ -11,11 +11,11 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from inflatables.geometry import TypeI
-from inflatables.materials import PRESETS
-from inflatables.meshing import mesh_particle
+from inflatables.experiment.protocol import Protocol, SolverStats, compress, experiment, inflate
+from inflatables.geometry.meshing import mesh_particle
+from inflatables.geometry.particles import TypeI
+from inflatables.materials.files import PRESETS
 from inflatables.models.continuum import ContinuumModel
-from inflatables.protocol import Protocol, SolverStats, compress, experiment, inflate
 from inflatables.solvers.lagging import KRYLOV_TOL, coupled_step, gmres_cycle
 from inflatables.solvers.policies import Staggering
 from inflatables.units import kpa_to_mpa

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from inflatables.energy import BlockHessian
+from inflatables.core.hessian import BlockHessian
 from inflatables.solvers.linear import HAVE_CHOLMOD, Cholesky
 
 pytestmark = pytest.mark.skipif(not HAVE_CHOLMOD, reason="CHOLMOD (cvxopt) is not installed")

@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from inflatables.analysis import rigid_align
-from inflatables.energy import BlockHessian, Total
+from inflatables.core.energy import Total
+from inflatables.core.hessian import BlockHessian
+from inflatables.experiment.analysis import rigid_align
 from inflatables.models.network import SpringModel
 from inflatables.solvers import (
     Cholesky,

@@ -6,9 +6,9 @@ from __future__ import annotations
 import numpy as np
 
 from inflatables import PRESETS, ContinuumModel, TypeI
-from inflatables.energy import Total
-from inflatables.materials import Material
-from inflatables.meshing import mesh_particle
+from inflatables.core.energy import Total
+from inflatables.geometry.meshing import mesh_particle
+from inflatables.materials.material import Material
 from inflatables.solvers import newton_minimize
 from inflatables.solvers.linear import Cholesky
 from inflatables.solvers.mixed import linearised_dilatation

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
+from inflatables.experiment.protocol import Protocol, run_curve
 from inflatables.models.network import SpringModel
-from inflatables.protocol import Protocol, run_curve
 from inflatables.solvers import SolverOptions
 
 

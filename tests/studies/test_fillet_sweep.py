@@ -8,8 +8,8 @@ import csv
 import pytest
 
 from inflatables.cli import main
-from inflatables.studies import STUDIES
 from inflatables.studies.fillet_sweep import fillet_sweep
+from inflatables.studies.registry import STUDIES
 
 
 def test_the_study_is_registered_with_its_cases():

@@ -13,9 +13,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from inflatables.geometry import TypeI
+from inflatables.geometry.particles import TypeI
 from inflatables.models.network import SpringModel
-from inflatables.study import Case, run_study
+from inflatables.studies.runner import Case, run_study
 
 HERE = Path(__file__).resolve().parent
 
@@ -75,7 +75,7 @@ def test_killed_study_resumes_without_recomputing(tmp_path):
         assert np.allclose(np.concatenate(a["forces"]), np.concatenate(b["forces"]), rtol=1e-9)
     start = time.perf_counter()
     with pytest.MonkeyPatch.context() as patch:  # a finished study computes nothing
-        patch.setattr("inflatables.study.run_case", _must_not_run)
+        patch.setattr("inflatables.studies.runner.run_case", _must_not_run)
         again = run_study(small_cases(), cache, jobs=2)
     assert time.perf_counter() - start < 5.0  # read back at once (0.1 s idle, 5 s: loaded)
     assert [r["label"] for r in again] == [c.label for c in small_cases()]
@@ -106,7 +106,7 @@ def test_study_command_tabulates_caches_and_rerenders(tmp_path, monkeypatch, cap
     assert (out / "k_over_k0.png").stat().st_size > 10_000 and (out / "radius.png").exists()
     assert len(list((tmp_path / "tiny.cache").glob("*.json"))) == 2
     start = time.perf_counter()
-    monkeypatch.setattr("inflatables.study.run_case", _must_not_run)
+    monkeypatch.setattr("inflatables.studies.runner.run_case", _must_not_run)
     assert main(["study", "tiny", "--out", str(out), "--quiet"]) == 0
     assert time.perf_counter() - start < 15.0  # cached: only the tables and figures
 
@@ -184,7 +184,7 @@ def test_type_ii_report_with_measured_curves(tmp_path, monkeypatch):
 
 def test_retry_failed_recomputes_only_the_cached_failures(tmp_path):
     from inflatables.solvers import SolverOptions
-    from inflatables.study import in_cache
+    from inflatables.studies.runner import in_cache
 
     good = small_cases()[0]
     bad = Case(good.particle, good.model, good.pressures_kpa, good.mesh_size, good.seed,
@@ -230,8 +230,8 @@ def test_a_study_with_a_fitted_material_reports_its_band(tmp_path, monkeypatch, 
 
     from inflatables import studies
     from inflatables.cli import main
-    from inflatables.material_files import MaterialFile, Uncertainty, write_material
-    from inflatables.materials import Material
+    from inflatables.materials.files import MaterialFile, Uncertainty, write_material
+    from inflatables.materials.material import Material
     from inflatables.models.continuum import ContinuumModel
 
     continuum = Case(TypeI.from_ratios(r_over_t=0.0), ContinuumModel(), (0.0, 1.724),
@@ -285,7 +285,7 @@ class _RecordingPool(ProcessPoolExecutor):
 def test_an_executor_gets_the_longest_cases_first(tmp_path):
     """The cases go to the workers longest first (by their estimate), so the last to end
     are short; the results come back in the study's order."""
-    from inflatables.estimates import estimate_case
+    from inflatables.experiment.estimates import estimate_case
 
     a = small_cases()[0]
     cases = [Case(a.particle, a.model, a.pressures_kpa, mesh_size=h, seed=1, label=f"h={h}")
@@ -310,7 +310,7 @@ def test_jobs_auto_is_one_worker_per_core_up_to_one_per_case(monkeypatch):
     assert resolve_jobs("auto", cases[:1]) == 1  # one case: its sweeps use the cores
     assert resolve_jobs("auto", []) == 1
     assert resolve_jobs(2, cases) == 2
-    monkeypatch.setattr("inflatables.estimates.available_memory_mb", lambda: 800.0)
+    monkeypatch.setattr("inflatables.experiment.estimates.available_memory_mb", lambda: 800.0)
     assert resolve_jobs("auto", cases) == 2  # half of 800 MB holds two of these cases
     assert jobs_arg("auto") == "auto" and jobs_arg("3") == 3
     for bad in ("0", "-1", "two"):

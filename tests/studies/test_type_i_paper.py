@@ -127,7 +127,7 @@ def test_bad_experiments_folder_is_named(tmp_path, capsys):
 def test_agreement_of_a_curve_cut_short_is_nan_not_partial():
     from pathlib import Path
 
-    from inflatables.experiments import Measured
+    from inflatables.measured.authors import Measured
     from inflatables.studies.type_i_paper import agreement_table
 
     p = np.linspace(0, 6.894757, 11)

@@ -7,7 +7,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from helpers import finite_difference_gradient, finite_difference_hessian
-from inflatables.energy import Total
+from inflatables.core.energy import Total
 from inflatables.terms.pressure import PressureLoad, cavity_volume
 from inflatables.terms.rough_plates import rough_plates
 from inflatables.terms.springs import spring_network, stretch_energy
@@ -133,8 +133,8 @@ def test_cavity_volume_matches_analytic(paper_particle, coarse_mesh, default_mes
 
 @pytest.mark.slow
 def test_cavity_volume_with_fillets_converges():
-    from inflatables.geometry import TypeI
-    from inflatables.meshing import mesh_particle
+    from inflatables.geometry.meshing import mesh_particle
+    from inflatables.geometry.particles import TypeI
 
     spec = TypeI(fillet_radius=4.0, cavity_corner="offset")  # cavity fillet 2 mm
     errors = [

@@ -8,16 +8,13 @@ import numpy as np
 import pytest
 
 from helpers import finite_difference_gradient, finite_difference_hessian, sampled_dofs
-from inflatables.energy import Total
-from inflatables.materials import Material
+from inflatables.core.energy import Total
+from inflatables.geometry.specimens import mesh_spherical_shell, thick_sphere_pressure
+from inflatables.materials.homogeneous import uniaxial_nominal_stress
+from inflatables.materials.material import Material
 from inflatables.solvers import newton_minimize
 from inflatables.terms.hyperelastic import hyperelastic
 from inflatables.terms.pressure import PressureLoad, cavity_volume
-from inflatables.verification import (
-    mesh_spherical_shell,
-    thick_sphere_pressure,
-    uniaxial_nominal_stress,
-)
 
 LAWS = [
     Material("neo-hookean", (0.03,)),

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from helpers import finite_difference_gradient, finite_difference_hessian
-from inflatables.geometry import TypeI
-from inflatables.meshing import mesh_particle
+from inflatables.geometry.meshing import mesh_particle
+from inflatables.geometry.particles import TypeI
 from inflatables.terms.pressure import cavity_volume
 
 

@@ -15,11 +15,11 @@ import sys
 import time
 from pathlib import Path
 
-from .. import __version__
-from ..experiments import DataError, implausible_stiffness
-from ..forcedisp import analyse_files, summarise
-from ..io import write_table
-from ..output_folder import OutputError, OutputWriteError, reserve, write_marker
+from ..measured.authors import DataError, implausible_stiffness
+from ..measured.forcedisp import analyse_files, summarise
+from ..output.files import write_table
+from ..output.folder import OutputError, OutputWriteError, reserve, write_marker
+from ..version import __version__
 from . import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK
 
 USAGE = "%(prog)s CSV_OR_DIR [...] --out DIR [options]  (see --help)"
@@ -52,7 +52,7 @@ def _files(paths) -> list[Path]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..plots import plot_stiffness
+    from ..output.plots import plot_stiffness
 
     start = time.perf_counter()
     try:

@@ -22,10 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import __version__
-from ..experiments import DataError, implausible_stiffness, load_measured
-from ..geometry import GeometryError
-from ..inverse import (
+from ..geometry.particles import GeometryError
+from ..identify.inverse import (
     MAX_MISFIT,
     CalibrationError,
     Setup,
@@ -34,16 +32,18 @@ from ..inverse import (
     check_identifiable,
     parameter_kinds,
 )
-from ..io import write_table
-from ..laws import LAWS
-from ..material_files import (
+from ..materials.files import (
     MaterialFile,
     MaterialFileError,
     Uncertainty,
     find_material,
     write_material,
 )
-from ..output_folder import OutputError, OutputWriteError, reserve, write_marker
+from ..materials.laws import LAWS
+from ..measured.authors import DataError, implausible_stiffness, load_measured
+from ..output.files import write_table
+from ..output.folder import OutputError, OutputWriteError, reserve, write_marker
+from ..version import __version__
 from . import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK
 from .simulate import (
     DEFAULT_PRESET,
@@ -178,7 +178,7 @@ def run(args: argparse.Namespace) -> int:
         )
 
         def write(tmp: Path) -> None:
-            from ..plots import plot_calibration
+            from ..output.plots import plot_calibration
 
             write_material(tmp / "material.json", entry)
             write_table(tmp / "calibration.csv", table)
@@ -230,8 +230,8 @@ def _estimate(args: argparse.Namespace, particle, pressures: int, parameters: in
     of :mod:`inflatables.estimates`) times the runs of a typical fit, 3 to 6 trust-region
     iterations of one run plus one per parameter (the Jacobian's columns), ``--jobs`` at
     a time; at most ``--max-runs``."""
-    from ..estimates import duration, estimate
-    from ..protocol import Protocol
+    from ..experiment.estimates import duration, estimate
+    from ..experiment.protocol import Protocol
 
     closures = Protocol((0.0,), **({} if args.closure_mm is None else
                                    {"closure": args.closure_mm})).closures(particle.radius)
@@ -250,7 +250,7 @@ def _estimate(args: argparse.Namespace, particle, pressures: int, parameters: in
 
 def _material_uncertainty(result, setup: Setup) -> Uncertainty:
     """Standard errors and correlations of the law's constants (0 for those not fitted)."""
-    from ..laws import get_law
+    from ..materials.laws import get_law
 
     cnames = get_law(setup.law).constant_names(len(setup.constants))
     index = {n: i for i, n in enumerate(result.names)}

@@ -27,8 +27,7 @@ import sys
 import time
 from pathlib import Path
 
-from .. import __version__
-from ..design import (
+from ..design.problem import (
     DesignError,
     Fabrication,
     Problem,
@@ -40,9 +39,10 @@ from ..design import (
     predicted_meets,
     shipped_atlas,
 )
-from ..designspace import parse_bounds
-from ..io import write_table
-from ..output_folder import OutputError, OutputWriteError, check_cache_folder, reserve
+from ..design.space import parse_bounds
+from ..output.files import write_table
+from ..output.folder import OutputError, OutputWriteError, check_cache_folder, reserve
+from ..version import __version__
 from . import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, EXIT_UNMET
 from .simulate import number
 
@@ -217,7 +217,7 @@ def run(args: argparse.Namespace) -> int:
         }
 
         def write(tmp: Path) -> None:
-            from ..design_report import write_design_report
+            from ..design.report import write_design_report
 
             write_table(tmp / "candidates.csv", rows)
             if result.verifications:

@@ -18,12 +18,13 @@ import argparse
 import sys
 from pathlib import Path
 
-from .. import __version__, interrupts
-from ..geometry import GeometryError
-from ..io import write_table
-from ..laws import LAWS
-from ..meshing import MeshingError
-from ..output_folder import OutputError, OutputWriteError, reserve, write_marker
+from .. import interrupts
+from ..geometry.meshing import MeshingError
+from ..geometry.particles import GeometryError
+from ..materials.laws import LAWS
+from ..output.files import write_table
+from ..output.folder import OutputError, OutputWriteError, reserve, write_marker
+from ..version import __version__
 from . import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK
 from .simulate import add_particle_args, number, particle_from_args, positive
 
@@ -141,7 +142,7 @@ def _fail(what: str, message: str, code: int) -> int:
 def _publish(what: str, reservation, write) -> Path | int:
     """``reservation.publish(write)``: the folder, or the exit code of a failure (2 for a
     bad value, 3 for a run or a disk that gave no result), having said why."""
-    from ..protocol import PressureLimitError
+    from ..experiment.protocol import PressureLimitError
     from ..solvers import ConvergenceError
 
     try:
@@ -159,7 +160,7 @@ def run(args: argparse.Namespace) -> int:
         return _run_inp(args)
     if args.what == "moulds":
         return _run_moulds(args)
-    from ..cad import Inlet, export_cad, read_stl, render
+    from ..export.cad import Inlet, export_cad, read_stl, render
 
     try:
         spec = particle_from_args(args)
@@ -237,8 +238,8 @@ def _continuum_model(args: argparse.Namespace):
 
 
 def _run_inp(args: argparse.Namespace) -> int:
-    from ..decks import export_inp
-    from ..simulation import pressures_mpa
+    from ..experiment.simulate import pressures_mpa
+    from ..export.decks import export_inp
 
     try:
         spec = particle_from_args(args)
@@ -279,11 +280,11 @@ def _run_inp(args: argparse.Namespace) -> int:
 
 
 def _run_moulds(args: argparse.Namespace) -> int:
-    from ..cad import read_stl, render
+    from ..experiment.simulate import simulate
+    from ..export.cad import read_stl, render
+    from ..export.moulds import MouldOptions, export_moulds, moulded_volume
     from ..models.continuum import ContinuumModel
-    from ..moulds import MouldOptions, export_moulds, moulded_volume
-    from ..report import Section, write_report
-    from ..simulation import simulate
+    from ..output.report import Section, write_report
 
     try:
         spec = particle_from_args(args)
@@ -294,7 +295,7 @@ def _run_moulds(args: argparse.Namespace) -> int:
                                inlet_radius=args.inlet_hole_mm)  # fmt: skip
         options.check()
         if options.inlet_radius:
-            from ..cad import Inlet
+            from ..export.cad import Inlet
 
             try:
                 Inlet(options.inlet_radius).check(spec, blind=True)  # channels: bored

@@ -10,8 +10,8 @@ import sys
 import time
 from pathlib import Path
 
-from ..design import DesignError, atlas_warning, load_atlas
-from ..output_folder import OutputError, OutputWriteError, reserve
+from ..design.problem import DesignError, atlas_warning, load_atlas
+from ..output.folder import OutputError, OutputWriteError, reserve
 from . import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK
 from .simulate import number
 
@@ -42,7 +42,7 @@ def run(args: argparse.Namespace) -> int:
     warning = atlas_warning(surrogate, None if args.atlas is None else Path(args.atlas))
     if warning:
         print(f"{prog}: warning: {warning}", file=sys.stderr)
-    from ..design_maps import write_maps
+    from ..design.maps import write_maps
 
     count = [0]
 

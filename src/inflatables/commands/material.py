@@ -18,12 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import __version__
-from ..homogeneous import MODES, nominal_stress
-from ..io import write_table
-from ..laws import LAWS, get_law
-from ..material_files import write_material
-from ..material_fit import (
+from ..materials.files import write_material
+from ..materials.fit import (
     TestData,
     TestDataError,
     data_warnings,
@@ -31,8 +27,12 @@ from ..material_fit import (
     fit_problems,
     read_test_data,
 )
-from ..output_folder import OutputError, OutputWriteError, reserve, write_marker
+from ..materials.homogeneous import MODES, nominal_stress
+from ..materials.laws import LAWS, get_law
+from ..output.files import write_table
+from ..output.folder import OutputError, OutputWriteError, reserve, write_marker
 from ..units import to_mpa
+from ..version import __version__
 from . import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK
 from .simulate import number, positive
 
@@ -165,7 +165,7 @@ def run(args: argparse.Namespace) -> int:
         }
 
         def write(tmp: Path) -> None:
-            from ..plots import plot_material_fit
+            from ..output.plots import plot_material_fit
 
             write_material(tmp / "material.json", entry)
             write_table(tmp / "fit.csv", table)

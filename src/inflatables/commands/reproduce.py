@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import argparse
 
-from ..studies import STUDIES
+from ..studies.registry import STUDIES
 from .study import add_run_args, run_named
 
 USAGE = "%(prog)s [options] --out DIR  (see --help)"

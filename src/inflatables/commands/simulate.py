@@ -15,19 +15,19 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
-from ..estimates import check, estimate
-from ..fabrication import Fabrication
-from ..geometry import GeometryError, TypeI, TypeII
-from ..laws import LAWS, get_law
-from ..material_files import MaterialFileError, find_material
-from ..materials import PRESETS, Material
-from ..meshing import MeshingError
+from ..experiment.estimates import check, estimate
+from ..experiment.protocol import PressureLimitError, Protocol
+from ..experiment.simulate import PAPER_PRESSURES, pressures_mpa, simulate
+from ..geometry.meshing import MeshingError
+from ..geometry.particles import GeometryError, TypeI, TypeII
+from ..materials.files import PRESETS, MaterialFileError, find_material
+from ..materials.laws import LAWS, get_law
+from ..materials.material import Material
 from ..models.contact import CONTACTS, FlatContact, RoughContact
 from ..models.continuum import ContinuumModel
+from ..models.fabrication import Fabrication
 from ..models.network import DEFAULT_MODULUS, SpringModel
-from ..output_folder import OutputError, OutputWriteError, reserve
-from ..protocol import PressureLimitError, Protocol
-from ..simulation import PAPER_PRESSURES, pressures_mpa, simulate
+from ..output.folder import OutputError, OutputWriteError, reserve
 from ..solvers import METHODS, ConvergenceError, SolverOptions
 from ..terms.springs import CONSTRUCTIONS
 from ..units import kpa_to_mpa, kpa_to_psi, mpa_to_kpa
@@ -603,7 +603,7 @@ def run(args: argparse.Namespace) -> int:
             return _fail(f"{exc}; no results were written", EXIT_FAILED)
         band = None
         if args.uncertainty:
-            from ..propagation import material_band
+            from ..identify.propagation import material_band
 
             assert uncertainty is not None
             try:
@@ -613,12 +613,12 @@ def run(args: argparse.Namespace) -> int:
             except (PressureLimitError, ConvergenceError) as exc:
                 return _fail(f"--uncertainty: a run within the material's band gave no "
                              f"result: {exc}; no results were written", EXIT_FAILED)  # fmt: skip
-        from ..io import write_result_files
+        from ..output.files import write_result_files
 
         def write(folder: Path) -> None:
             if band is not None:
-                from ..io import write_table
-                from ..plots import plot_band
+                from ..output.files import write_table
+                from ..output.plots import plot_band
 
                 write_table(folder / "uncertainty.csv", band.table())
                 plot_band(band, folder / "k_band.png", title=f"{model.label()}: {band.note}")

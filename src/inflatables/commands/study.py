@@ -18,17 +18,11 @@ import sys
 import time
 from pathlib import Path
 
-from .. import __version__
-from ..experiments import DataError
-from ..io import write_table
-from ..output_folder import (
-    OutputError,
-    OutputWriteError,
-    check_cache_folder,
-    reserve,
-    write_marker,
-)
-from ..studies import STUDIES, Study, StudyRun
+from ..measured.authors import DataError
+from ..output.files import write_table
+from ..output.folder import OutputError, OutputWriteError, check_cache_folder, reserve, write_marker
+from ..studies.registry import STUDIES, Study, StudyRun
+from ..version import __version__
 from . import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK
 
 USAGE = "%(prog)s NAME [options] --out DIR  (see --help)"
@@ -94,7 +88,7 @@ def command_line(name: str, args: argparse.Namespace) -> str:
 
 def run_named(study: Study, args: argparse.Namespace, prog: str) -> int:
     """Run ``study`` with the options of :func:`add_run_args`; the exit code."""
-    from ..study import in_cache, run_study
+    from ..studies.runner import in_cache, run_study
 
     start = time.perf_counter()
     try:
@@ -188,7 +182,7 @@ def resolve_jobs(jobs: int | str, todo: list) -> int:
     """
     if jobs != "auto":
         return int(jobs)
-    from ..estimates import MEMORY_FRACTION, available_memory_mb, estimate_case
+    from ..experiment.estimates import MEMORY_FRACTION, available_memory_mb, estimate_case
 
     largest = max((estimate_case(c).memory_mb for c in todo), default=1.0)
     fits = int(MEMORY_FRACTION * available_memory_mb() // max(largest, 1.0))
@@ -197,7 +191,7 @@ def resolve_jobs(jobs: int | str, todo: list) -> int:
 
 def _print_estimate(todo: list, n_cases: int, jobs: int) -> None:
     """The study's cost before it runs: cases to compute and the time they take."""
-    from ..estimates import duration, estimate_case
+    from ..experiment.estimates import duration, estimate_case
 
     seconds = sum(estimate_case(c).seconds for c in todo) / max(1, min(jobs, len(todo) or 1))
     print(f"estimate: {n_cases} cases, {len(todo)} to compute ({n_cases - len(todo)} "
@@ -207,8 +201,8 @@ def _print_estimate(todo: list, n_cases: int, jobs: int) -> None:
 def _with_material(cases, args) -> tuple[list, dict]:
     """The cases with ``--material`` in their continuum models, and with
     ``--uncertainty`` the band cases of each: index -> (plan, band cases)."""
-    from ..material_files import MaterialFileError, find_material
-    from ..propagation import band_cases, plan, with_material
+    from ..identify.propagation import band_cases, plan, with_material
+    from ..materials.files import MaterialFileError, find_material
 
     material = getattr(args, "material", None)
     if getattr(args, "uncertainty", False) and material is None:
@@ -239,7 +233,7 @@ def _with_material(cases, args) -> tuple[list, dict]:
 
 def _bands(cases, results: list[dict], bands: dict) -> dict:
     """label -> Band of every case whose run and band runs all have a result."""
-    from ..propagation import band_of_results
+    from ..identify.propagation import band_of_results
 
     out = {}
     start = len(cases)
@@ -275,8 +269,8 @@ def _band_text(found: dict) -> str:
 
 def _write_common(tmp: Path, study: Study, args, run: StudyRun, report, cache: Path,
                   start: float, found: dict | None = None) -> None:  # fmt: skip
-    from ..report import Section, write_report
-    from ..studies import case_rows
+    from ..output.report import Section, write_report
+    from ..studies.registry import case_rows
 
     cases_table = case_rows(run.cases, run.results, run.cached)
     write_table(tmp / "cases.csv", cases_table)
@@ -297,7 +291,7 @@ def _write_common(tmp: Path, study: Study, args, run: StudyRun, report, cache: P
                 if failed else [])  # fmt: skip
     sections += report.sections
     if found:
-        from ..plots import plot_study_bands
+        from ..output.plots import plot_study_bands
 
         band_table = _band_rows(found)
         write_table(tmp / "uncertainty.csv", band_table)

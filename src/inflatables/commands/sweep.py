@@ -30,22 +30,22 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import __version__
-from ..adaptive import AIMS, select
-from ..designspace import DEFAULT_BOUNDS, METHODS, DesignSpace, parse_bounds
-from ..io import write_table
+from ..design.adaptive import AIMS, select
+from ..design.space import DEFAULT_BOUNDS, METHODS, DesignSpace, parse_bounds
+from ..design.sweep import DEFAULT_PRESSURES_KPA, Sweep, atlas_rows, outcome_rows, run_sweep
+from ..experiment.simulate import pressures_mpa
 from ..models.continuum import ContinuumModel
-from ..output_folder import (
+from ..output.files import write_table
+from ..output.folder import (
     OutputError,
     OutputWriteError,
     check_cache_folder,
     reserve,
     write_atomically,
 )
-from ..simulation import pressures_mpa
-from ..study import RESULTS_SCHEMA
-from ..sweep import DEFAULT_PRESSURES_KPA, Sweep, atlas_rows, outcome_rows, run_sweep
+from ..studies.runner import RESULTS_SCHEMA
 from ..units import mpa_to_kpa
+from ..version import __version__
 from . import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK
 from .simulate import number
 
@@ -112,7 +112,7 @@ def _sweep(args: argparse.Namespace) -> Sweep:
 def _fitted(sweep: Sweep, points, results, cache: Path):
     """The surrogate of the sweep's results so far (its fit kept in ``cache``/fits, so a
     resumed sweep re-derives its rounds without optimising again)."""
-    from ..surrogate import Surrogate, design_quantities
+    from ..design.surrogate import Surrogate, design_quantities
 
     atlas, outcomes = atlas_rows(points, results), outcome_rows(points, results)
     if sum(o in ("ok", "limit") for o in outcomes["outcome"]) < 3:
@@ -176,8 +176,8 @@ def _check_meshes(args: argparse.Namespace, sweep: Sweep, cases) -> None:
 def _estimate(args: argparse.Namespace, cases, cache: Path) -> str:
     """What the sweep's sample will cost, said before it starts (the adaptive rounds
     come on top: each is ``--batch`` more designs)."""
-    from ..estimates import compile_seconds, duration, estimate_case
-    from ..study import in_cache
+    from ..experiment.estimates import compile_seconds, duration, estimate_case
+    from ..studies.runner import in_cache
 
     cached = in_cache(cases, cache)
     todo = [c for c, done in zip(cases, cached, strict=True)
@@ -211,7 +211,7 @@ def run(args: argparse.Namespace) -> int:
     if not args.quiet:
         print(_estimate(args, cases, cache), file=sys.stderr)
     with reservation:
-        from ..study import in_cache
+        from ..studies.runner import in_cache
 
         rounds: list[dict] = []
         seen: set[str] = set()
@@ -279,7 +279,7 @@ def run(args: argparse.Namespace) -> int:
         atlas = atlas_rows(points, results)
         surrogate, errors = None, {}
         if sum(o in ("ok", "limit") for o in outcomes["outcome"]) >= 3:
-            from ..surrogate import Surrogate, design_quantities
+            from ..design.surrogate import Surrogate, design_quantities
 
             data = design_quantities(atlas, outcomes, sweep.space.names)
             surrogate = Surrogate(sweep.space.bounds, data["x"], data["values"], info)

@@ -22,8 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..contracts import ContactScales, ParticleSpec
-from ..mesh import Mesh
+from ..core.contracts import ContactScales, ParticleSpec
+from ..core.mesh import Mesh
 from ..terms.flat_plates import FlatPlates, flat_plates
 from ..terms.rough_plates import RoughPlates, rough_plates
 

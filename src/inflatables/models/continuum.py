@@ -24,8 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..analysis import particle_size, principal_stretches
-from ..contracts import (
+from ..core.contracts import (
     ContactScales,
     ContactSpec,
     ContactTerm,
@@ -34,12 +33,14 @@ from ..contracts import (
     StateFields,
     Strains,
 )
-from ..fabrication import Fabrication
-from ..materials import PRESETS, Material
-from ..mesh import Mesh
+from ..core.mesh import Mesh
+from ..experiment.analysis import particle_size, principal_stretches
+from ..materials.files import PRESETS
+from ..materials.material import Material
 from ..terms.hyperelastic import Hyperelastic, hyperelastic
 from ..units import mpa_to_kpa
 from .contact import FlatContact, equivalent_spring_energy, whole_mean_edge_length
+from .fabrication import Fabrication
 
 
 @dataclass(frozen=True)

@@ -26,9 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..analysis import particle_size
-from ..calibration import NetworkCalibration, calibrate_network
-from ..contracts import (
+from ..core.contracts import (
     ContactScales,
     ContactSpec,
     ContactTerm,
@@ -37,10 +35,12 @@ from ..contracts import (
     StateFields,
     Strains,
 )
-from ..mesh import Mesh
+from ..core.mesh import Mesh
+from ..experiment.analysis import particle_size
 from ..terms.springs import CONSTRUCTIONS, U_L_DEFAULT, SpringNetwork, spring_network
 from ..units import mpa_to_kpa
 from .contact import RoughContact
+from .network_modulus import NetworkCalibration, calibrate_network
 
 #: The network's default small-strain Young's modulus (MPa): the paper's Y = 6 C1 = 180 kPa.
 DEFAULT_MODULUS = 0.18

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..contracts import EnergyTerm
+from ..core.contracts import EnergyTerm
 from .result import MinimizeResult, max_node_force, stop_reason
 
 #: Largest travel of a node, in units of the body's size, before FIRE calls it a runaway.

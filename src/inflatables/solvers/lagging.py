@@ -24,7 +24,7 @@ from typing import Protocol
 import numpy as np
 from scipy.linalg.lapack import dlartg
 
-from ..contracts import EnergyTerm
+from ..core.contracts import EnergyTerm
 
 #: GMRES relative tolerance on the preconditioned system (an inexact Newton step: on a
 #: 1 mm closure sweep 1e-3 takes the 64 iterations of 1e-10 in 4.3 s instead of 6.3 s;
@@ -158,7 +158,7 @@ class FollowingLag:
         return self.term.relagged(x)
 
     def at(self, x: np.ndarray) -> EnergyTerm:
-        from ..energy import Total
+        from ..core.energy import Total
 
         return Total((*self.terms, self.settled(x)))
 
@@ -169,7 +169,7 @@ class FollowingLag:
         """Only the lagged term changes: its old value and gradient at ``x`` are swapped
         for the new ones (the other terms are not evaluated again). ``energy`` is one
         :meth:`at` or :meth:`follow` returned (its last term the lagged one)."""
-        from ..energy import Total
+        from ..core.energy import Total
 
         old = energy.terms[-1]
         term = self.settled(x)

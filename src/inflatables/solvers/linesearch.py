@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..contracts import EnergyTerm
+from ..core.contracts import EnergyTerm
 from .mixed import CondensedDilatation
 from .result import max_node_force
 

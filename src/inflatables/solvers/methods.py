@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..contracts import EnergyTerm, MeanDilatation
+from ..core.contracts import EnergyTerm, MeanDilatation
 from .fire import fire_minimize
 from .lagging import Lagging
 from .linear import Cholesky

@@ -36,8 +36,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..contracts import MeanDilatation
-from ..energy import BlockHessian
+from ..core.contracts import MeanDilatation
+from ..core.hessian import BlockHessian
 
 
 @dataclass

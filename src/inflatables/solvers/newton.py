@@ -33,8 +33,8 @@ import time
 
 import numpy as np
 
-from ..contracts import EnergyTerm, MeanDilatation
-from ..energy import BlockHessian
+from ..core.contracts import EnergyTerm, MeanDilatation
+from ..core.hessian import BlockHessian
 from .lagging import Lagging, coupled_step
 from .linear import Cholesky, NotPositiveDefinite
 from .linesearch import backtrack, backtrack_merit, step_cap

@@ -23,7 +23,7 @@ from typing import Protocol, Self, TypeVar
 
 import numpy as np
 
-from ..contracts import EnergyTerm, MeanDilatation
+from ..core.contracts import EnergyTerm, MeanDilatation
 from .lagging import Lagging
 from .linear import Cholesky
 from .methods import minimize

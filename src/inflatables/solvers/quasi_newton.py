@@ -22,7 +22,7 @@ import time
 import numba
 import numpy as np
 
-from ..contracts import EnergyTerm
+from ..core.contracts import EnergyTerm
 from .linear import Cholesky, NotPositiveDefinite
 from .linesearch import backtrack, step_cap
 from .result import MinimizeResult, max_node_force, stop_reason

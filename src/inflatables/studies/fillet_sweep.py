@@ -11,11 +11,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..geometry import TypeI
+from ..geometry.particles import TypeI
 from ..models.continuum import ContinuumModel
-from ..study import Case
 from ..units import psi_to_kpa
-from . import Study, register
+from .registry import Study, register
+from .runner import Case
 
 
 def fillet_sweep(quick: bool = False) -> list[Case]:

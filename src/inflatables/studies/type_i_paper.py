@@ -34,24 +34,17 @@ from typing import Any
 
 import numpy as np
 
-from ..contracts import ParticleModel
-from ..geometry import TypeI
-from ..materials import PRESETS
+from ..core.contracts import ParticleModel
+from ..geometry.particles import TypeI
+from ..materials.files import PRESETS
 from ..models.continuum import ContinuumModel
 from ..models.network import SpringModel
-from ..report import Section
-from ..study import Case
+from ..output.report import Section
 from ..terms.springs import U_L_DEFAULT
 from ..units import psi_to_kpa
-from . import Study, StudyReport, StudyRun, register
-
-R_OVER_T = (0.0, 0.5, 1.0, 2.0)
-SPRING_A = (1.0, 0.33, 0.0)
-SCALING_T = (1.0, 1.5, 2.0, 2.5, 3.0, 4.0)
-#: The pressure of the paper's cross-sections and top-1% strain vs a (1 psi).
-SECTION_KPA = float(psi_to_kpa(1.0))
-#: The paper's geometry as written: walls of uniform thickness t.
-PAPER_GEOMETRY = {"cavity_corner": "offset"}
+from .paper import PAPER_GEOMETRY, R_OVER_T, SCALING_T, SPRING_A
+from .registry import Study, StudyReport, StudyRun, register
+from .runner import Case
 
 
 @dataclass(frozen=True)
@@ -185,7 +178,7 @@ def agreement_table(curves_by_key: dict[tuple, dict], measured: dict) -> dict[st
     against the measured curves (:func:`~inflatables.experiments.agreement`), and k0
     model / measured. A curve that stops short of the measured pressures (a limit point)
     gets NaN measures, not numbers over part of the range."""
-    from ..experiments import agreement
+    from ..measured.authors import agreement
 
     rows: dict[str, list] = {
         c: []
@@ -225,8 +218,8 @@ def agreement_table(curves_by_key: dict[tuple, dict], measured: dict) -> dict[st
 
 def write(run: StudyRun) -> StudyReport:
     """results.csv, curves.csv, agreement.csv (with measurements) and Figs. 4-6."""
-    from .. import paper_figures as pf
-    from ..io import write_table
+    from ..output.files import write_table
+    from . import paper_figures as pf
 
     paper_cases = [PaperCase.of(c) for c in run.cases]
     measured, folder = run.measured, run.folder
@@ -261,7 +254,7 @@ def write(run: StudyRun) -> StudyReport:
 
 def measurements(path: Path) -> dict:
     """The four measured type I curves (the authors' data repository at ``path``)."""
-    from ..experiments import load_type_i
+    from ..measured.authors import load_type_i
 
     return load_type_i(Path(path))
 

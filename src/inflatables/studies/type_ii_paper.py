@@ -21,13 +21,13 @@ from pathlib import Path
 
 import numpy as np
 
-from ..geometry import TypeII
+from ..geometry.particles import TypeII
 from ..models.continuum import ContinuumModel
 from ..models.network import SpringModel
 from ..solvers import SolverOptions
-from ..study import Case
 from ..units import psi_to_kpa
-from . import Study, StudyReport, StudyRun, add_radius_ratio, register, write_summary
+from .registry import Study, StudyReport, StudyRun, add_radius_ratio, register, write_summary
+from .runner import Case
 
 #: Mesh size (mm) of the unscaled particles in ``type-ii-paper``.
 FULL_MESH_MM = 2.0
@@ -83,7 +83,7 @@ def type_ii_paper(quick: bool = False) -> list[Case]:
 
 def measurements(path: Path) -> dict:
     """The measured type II curves by label; the data's label key must agree with ours."""
-    from ..experiments import DataError, load_type_ii
+    from ..measured.authors import DataError, load_type_ii
 
     key, curves = load_type_ii(Path(path))
     for label, k in key.items():
@@ -96,7 +96,7 @@ def measurements(path: Path) -> dict:
 
 def write(run: StudyRun) -> StudyReport:
     """The summary tables, and Figs. 7 and 8 (with the measured curves where given)."""
-    from ..paper_figures import fig_type_ii
+    from .paper_figures import fig_type_ii
 
     results = add_radius_ratio([r for _, r in run.ok])
     figures = [

@@ -31,9 +31,9 @@ from dataclasses import dataclass, replace
 import numba
 import numpy as np
 
-from ..elements import triangle_rule, triangle_shape
-from ..energy import BlockHessian
-from ..mesh import Mesh
+from ..core.elements import triangle_rule, triangle_shape
+from ..core.hessian import BlockHessian
+from ..core.mesh import Mesh
 
 
 @dataclass(frozen=True, eq=False)

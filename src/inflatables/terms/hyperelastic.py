@@ -47,10 +47,10 @@ from functools import cached_property
 import numba
 import numpy as np
 
-from ..elements import reference_gradients
-from ..energy import BlockHessian
-from ..materials import Material
-from ..mesh import Mesh
+from ..core.elements import reference_gradients
+from ..core.hessian import BlockHessian
+from ..core.mesh import Mesh
+from ..materials.material import Material
 
 # The compression sweeps fork worker processes after the Hessian kernel has run its
 # threads; GNU OpenMP (numba's usual layer on Linux) aborts a forked child, so ask for a

@@ -20,9 +20,9 @@ from functools import cached_property
 import numba
 import numpy as np
 
-from ..elements import triangle_rule, triangle_shape
-from ..energy import BlockHessian, mirrored_hessian, mirrored_pattern, scatter_nodes
-from ..mesh import Mesh
+from ..core.elements import triangle_rule, triangle_shape
+from ..core.hessian import BlockHessian, mirrored_hessian, mirrored_pattern, scatter_nodes
+from ..core.mesh import Mesh
 
 
 def _skew(v: np.ndarray) -> np.ndarray:

@@ -26,7 +26,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..energy import BlockHessian, scatter_nodes
+from ..core.hessian import BlockHessian, scatter_nodes
 
 RIGHT, LEFT = 0, 1
 

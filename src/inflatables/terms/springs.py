@@ -29,8 +29,8 @@ from functools import cached_property
 import numba
 import numpy as np
 
-from ..energy import BlockHessian, pair_hessian, pair_pattern
-from ..mesh import Mesh
+from ..core.hessian import BlockHessian, pair_hessian, pair_pattern
+from ..core.mesh import Mesh
 
 CONSTRUCTIONS = ("per-tet", "unique")
 #: Paper value of the spring energy scale, N*mm.
