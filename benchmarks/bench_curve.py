@@ -17,7 +17,8 @@ import time
 
 import numpy as np
 
-from inflatables.experiment.protocol import Protocol, run_curve
+from inflatables.experiment.curve import run_curve
+from inflatables.experiment.protocol import Protocol
 from inflatables.geometry.meshing import mesh_particle
 from inflatables.geometry.particles import TypeI
 from inflatables.models.network import SpringModel

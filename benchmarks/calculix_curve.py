@@ -1,6 +1,6 @@
 """A whole k(p) curve in CalculiX against ours (issue 15): the exported decks run.
 
-For each pressure, ``inflatables.decks.export_inp`` writes the continuum case (the
+For each pressure, ``inflatables.export.decks.write_decks`` writes the continuum case (the
 eighth model, our material with D1 = 2/K, the plate with our penalty and friction, the
 experiments' 2 mm of closure in 0.35 mm steps) with our own answers, CalculiX runs it
 (``ccx -i calculix``), and both k are fitted the same way (least squares with an
@@ -24,9 +24,10 @@ from pathlib import Path
 
 import numpy as np
 
+from inflatables.commands.export import deck_run
 from inflatables.experiment.analysis import fit_stiffness
 from inflatables.experiment.simulate import pressures_mpa
-from inflatables.export.decks import export_inp, read_calculix_dat
+from inflatables.export.decks import read_calculix_dat, write_decks
 from inflatables.geometry.meshing import mesh_particle
 from inflatables.geometry.particles import TypeI
 from inflatables.materials.material import Material
@@ -59,7 +60,7 @@ def main() -> None:
     for p in pressures_mpa(args.pressures):
         with tempfile.TemporaryDirectory() as tmp:
             t0 = time.perf_counter()
-            ours = export_inp(spec, model, Path(tmp), float(p), args.mesh_size)
+            ours = write_decks(deck_run(spec, model, float(p), args.mesh_size), Path(tmp))
             t_ours = time.perf_counter() - t0
             t0 = time.perf_counter()
             run = subprocess.run(["ccx", "-i", "calculix"], cwd=tmp, capture_output=True,

@@ -20,7 +20,8 @@ import argparse
 import time
 from dataclasses import replace
 
-from inflatables.experiment.protocol import Protocol, run_curve
+from inflatables.experiment.curve import run_curve
+from inflatables.experiment.protocol import Protocol
 from inflatables.geometry.meshing import mesh_particle
 from inflatables.geometry.particles import TypeI
 from inflatables.materials.files import PRESETS

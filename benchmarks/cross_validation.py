@@ -29,12 +29,12 @@ from pathlib import Path
 
 import numpy as np
 
-from inflatables.experiment.protocol import worker_init
+from inflatables.experiment.schedule import worker_init
 from inflatables.geometry.particles import TypeI
 from inflatables.identify.inverse import (
     CalibrationError,
+    MeasuredParticle,
     Setup,
-    Target,
     apply_parameters,
     calibrate,
     parameter_kinds,
@@ -72,7 +72,8 @@ def main() -> None:
                   fabrication=Fabrication(seam_width=args.seam_width_mm))  # fmt: skip
     fit = tuple(args.fit.split(","))
     targets = {
-        rt: Target(TypeI.from_ratios(r_over_t=rt), m.pressure_kpa, m.k, m.k_std, f"r/t={rt:g}")
+        rt: MeasuredParticle(TypeI.from_ratios(r_over_t=rt), m.pressure_kpa, m.k, m.k_std,
+                             f"r/t={rt:g}")
         for rt, m in measured.items()
     }
     only = [float(v) for v in args.only.split(",")] if args.only else list(targets)
@@ -107,7 +108,7 @@ def main() -> None:
                     setup, fit, kinds, cal.values, targets[o].particle
                 )
                 other = targets[o]
-                moved = Target(particle, other.pressures_kpa, other.k, other.k_std)
+                moved = MeasuredParticle(particle, other.pressures_kpa, other.k, other.k_std)
                 tasks.append((run_setup, constants, moved))
             predicted = dict(zip(others, pool.map(run_forward, tasks), strict=True))
             predicted[rt] = cal.k_fitted[0]
@@ -155,7 +156,7 @@ def _bands(pool, setup, fit, cal, others, predicted):
             constants, particle, run_setup = apply_parameters(setup, fit, kinds, values,
                                                               t.particle)  # fmt: skip
             tasks.append((run_setup, constants,
-                          Target(particle, t.pressures_kpa, t.k, t.k_std)))  # fmt: skip
+                          MeasuredParticle(particle, t.pressures_kpa, t.k, t.k_std)))  # fmt: skip
             keys.append((o, j))
     runs = dict(zip(keys, pool.map(run_forward, tasks), strict=True))
     out = {}

@@ -27,7 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
-from inflatables.experiment.protocol import PressureLimitError, Protocol, run_curve
+from inflatables.experiment.curve import run_curve
+from inflatables.experiment.protocol import PressureLimitError, Protocol
 from inflatables.geometry.meshing import mesh_particle
 from inflatables.geometry.particles import TypeI
 from inflatables.materials.files import PRESETS

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 from heldout_error import held_out, scores
 
-from inflatables.design.problem import load_atlas
+from inflatables.design.atlas import load_atlas
 from inflatables.design.surrogate import RECIPE, Surrogate
 
 

@@ -48,7 +48,8 @@ def eighth_and_full_k0(spec, mesh_size: float) -> tuple[float, float]:
     """k0 (N/mm) of the continuum model on an eighth mesh and on the same mesh mirrored
     whole, over one 0.35 mm compression step, each to |F| < 1e-10 N."""
     from inflatables.core.mesh import mirror_eighth
-    from inflatables.experiment.protocol import Protocol, run_curve
+    from inflatables.experiment.curve import run_curve
+    from inflatables.experiment.protocol import Protocol
     from inflatables.models.continuum import ContinuumModel
     from inflatables.solvers import SolverOptions
 

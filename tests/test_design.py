@@ -11,22 +11,19 @@ import numpy as np
 import pytest
 
 from inflatables.cli import main
+from inflatables.design.atlas import load_atlas, shipped_atlas
 from inflatables.design.problem import (
-    DesignError,
-    Fabrication,
+    MouldLimits,
     Problem,
     _log_interval,
-    design,
-    load_atlas,
     parse_fixes,
-    parse_target,
     scaled_protocol,
-    search,
-    shipped_atlas,
-    with_design,
 )
+from inflatables.design.search import search
 from inflatables.design.space import DesignSpace
 from inflatables.design.surrogate import Surrogate
+from inflatables.design.targets import DesignError, parse_target
+from inflatables.design.verify import design, with_design
 from inflatables.units import psi_to_kpa
 
 PSI = float(psi_to_kpa(1.0))
@@ -49,7 +46,7 @@ def test_targets_parse_every_form_with_units():
 def test_two_bounds_on_one_quantity_are_one_target():
     """Issue 29: ``>=0.8`` and ``<=1.2`` on k/k0 at 1 psi (however the pressure is written)
     are the interval 0.8-1.2, one column; bounds that leave no value are refused."""
-    from inflatables.design.problem import merge_targets
+    from inflatables.design.targets import merge_targets
 
     both = merge_targets([parse_target("k_over_k0@1psi>=0.8"), parse_target("k0_N_per_mm=0.1:0.2"),
                           parse_target("k_over_k0@6.894757kPa<=1.2")])  # fmt: skip
@@ -161,8 +158,8 @@ def test_fabrication_and_fixes_that_leave_no_wall_are_refused_with_the_ranges():
     with pytest.raises(DesignError, match="outside the atlas's"):
         Problem(s, "I", target, fixes={"r_over_t": 3.0})
     with pytest.raises(DesignError, match="min_wall <= max_wall"):
-        Fabrication(3.0, 2.0)
-    problem = Problem(s, "I", target, fabrication=Fabrication(min_fillet=3.0))
+        MouldLimits(3.0, 2.0)
+    problem = Problem(s, "I", target, fabrication=MouldLimits(min_fillet=3.0))
     for c in search(problem, n=2):
         assert c.ratios["r_over_t"] * c.thickness >= 3.0 - 1e-9
 
@@ -298,7 +295,7 @@ def test_a_fixed_wall_outside_what_can_be_moulded_is_refused():
         Problem(s, "I", targets, parse_fixes("t=0.1", "I"))
     with pytest.raises(DesignError, match="--fix t=5"):
         Problem(s, "I", targets, parse_fixes("t=5", "I"))
-    thin = Problem(s, "I", targets, parse_fixes("t=0.1", "I"), fabrication=Fabrication(0.05))
+    thin = Problem(s, "I", targets, parse_fixes("t=0.1", "I"), fabrication=MouldLimits(0.05))
     assert thin.t_range == (0.1, 0.1)
 
 
@@ -341,7 +338,7 @@ def test_an_atlas_band_is_never_narrower_than_its_cross_validated_error():
     """Issue 29: a 4-design atlas gave +-0.025 where its own cross-validation measured 0.28.
     The shipped atlas's std of k/k0 at 1 psi is at least its k-fold RMS error everywhere;
     a surrogate without that floor predicts the same means."""
-    from inflatables.design.problem import atlas_warning
+    from inflatables.design.atlas import atlas_warning
 
     s = load_atlas("I")
     q = next(q for q in s.quantities if q.startswith("k_over_k0@6.89"))

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from inflatables.cli import main
+from inflatables.design.atlas import load_atlas
 from inflatables.design.maps import REFERENCE, map_grid, paper_particles
-from inflatables.design.problem import load_atlas
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 

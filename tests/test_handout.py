@@ -16,7 +16,9 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 import pytest
 
-from inflatables.experiment.protocol import Compressions, Protocol, run_curve
+from inflatables.experiment.curve import run_curve
+from inflatables.experiment.protocol import Protocol
+from inflatables.experiment.schedule import Compressions
 from inflatables.geometry.meshing import mesh_particle
 from inflatables.geometry.particles import TypeI
 from inflatables.models.continuum import ContinuumModel

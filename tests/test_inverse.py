@@ -9,8 +9,8 @@ import pytest
 
 from inflatables.geometry.particles import TypeI
 from inflatables.identify.inverse import (
+    MeasuredParticle,
     Setup,
-    Target,
     apply_parameters,
     calibrate,
     check_identifiable,
@@ -29,10 +29,10 @@ PRESSURES = np.array([0.0, 1.724])  # kPa (0, 0.25 psi)
 def test_k0_scales_with_the_modulus_and_the_fit_finds_it():
     """Synthetic data from C10 = 36 kPa; the fit starts from 30 kPa and must return 36 kPa
     within its (tiny) standard error. At p = 0 k is proportional to the modulus exactly."""
-    truth = forward(SETUP, (0.036,), Target(PARTICLE, PRESSURES, np.ones(2), np.zeros(2)))
-    start = forward(SETUP, (0.030,), Target(PARTICLE, PRESSURES, np.ones(2), np.zeros(2)))
+    truth = forward(SETUP, (0.036,), MeasuredParticle(PARTICLE, PRESSURES, np.ones(2), np.zeros(2)))
+    start = forward(SETUP, (0.030,), MeasuredParticle(PARTICLE, PRESSURES, np.ones(2), np.zeros(2)))
     assert truth[0] / start[0] == pytest.approx(1.2, rel=1e-6)
-    target = Target(PARTICLE, PRESSURES, truth, 0.01 * truth, label="synthetic")
+    target = MeasuredParticle(PARTICLE, PRESSURES, truth, 0.01 * truth, label="synthetic")
     result = calibrate([target], SETUP, ("C10",), jobs=1, max_runs=20)
     assert result.values[0] == pytest.approx(0.036, rel=1e-4)
     assert result.standard_errors[0] < 1e-4 * 0.036
@@ -65,7 +65,7 @@ def test_parameters_are_named_and_checked():
     assert constants == (0.04,) and particle.cap == 1.5
     assert setup.fabrication.seam_modulus_ratio == 2.0 and SETUP.fabrication == Fabrication()
     with pytest.raises(ValueError, match="need more points"):
-        calibrate([Target(PARTICLE, np.array([0.0]), np.array([0.1]), np.array([0.0]))],
+        calibrate([MeasuredParticle(PARTICLE, np.array([0.0]), np.array([0.1]), np.array([0.0]))],
                   SETUP, ("C10",), jobs=1)  # fmt: skip
 
 
@@ -73,7 +73,7 @@ def test_parameters_are_named_and_checked():
 def test_a_fit_out_of_runs_is_an_error_not_a_result():
     from inflatables.identify.inverse import CalibrationError
 
-    target = Target(PARTICLE, PRESSURES, np.array([0.2, 0.15]), np.array([0.001, 0.001]))
+    target = MeasuredParticle(PARTICLE, PRESSURES, np.array([0.2, 0.15]), np.array([0.001, 0.001]))
     with pytest.raises(CalibrationError, match="max_runs = 2"):
         calibrate([target], SETUP, ("C10",), jobs=1, max_runs=2)
 
@@ -85,8 +85,8 @@ def test_a_fit_that_does_not_reach_the_data_is_an_error_with_its_misfit():
     material. The same fit with a looser limit is a result whose misfit is reported."""
     from inflatables.identify.inverse import CalibrationError
 
-    truth = forward(SETUP, (0.036,), Target(PARTICLE, PRESSURES, np.ones(2), np.zeros(2)))
-    target = Target(PARTICLE, PRESSURES, truth * [1.0, 1.5], 0.01 * truth)
+    truth = forward(SETUP, (0.036,), MeasuredParticle(PARTICLE, PRESSURES, np.ones(2), np.zeros(2)))
+    target = MeasuredParticle(PARTICLE, PRESSURES, truth * [1.0, 1.5], 0.01 * truth)
     with pytest.raises(CalibrationError, match=r"does not reach the measurements.*RMS relative "
                        r"error of k of 2\d%"):  # fmt: skip
         calibrate([target], SETUP, ("C10",), jobs=1, max_runs=20, max_misfit=0.1)
@@ -99,11 +99,11 @@ def test_a_fabrication_parameter_is_fitted_like_a_constant():
     """Synthetic k(p) of a particle with a 3 mm seam of modulus ratio 2.5 (C10 known):
     the fit of seam_modulus_ratio from 1.5 returns 2.5, and the fitted setup carries it."""
     setup = replace(SETUP, fabrication=Fabrication(seam_width=3.0, seam_modulus_ratio=2.5))
-    probe = Target(PARTICLE, PRESSURES, np.ones(2), np.zeros(2))
+    probe = MeasuredParticle(PARTICLE, PRESSURES, np.ones(2), np.zeros(2))
     truth = forward(setup, (0.030,), probe)
     assert truth[0] / forward(SETUP, (0.030,), probe)[0] > 1.03  # the seam shows in k0
     start = replace(SETUP, fabrication=Fabrication(seam_width=3.0, seam_modulus_ratio=1.5))
-    target = Target(PARTICLE, PRESSURES, truth, 0.01 * truth, label="synthetic")
+    target = MeasuredParticle(PARTICLE, PRESSURES, truth, 0.01 * truth, label="synthetic")
     result = calibrate([target], start, ("seam_modulus_ratio",), jobs=1, max_runs=16)
     assert result.values[0] == pytest.approx(2.5, rel=2e-3)
     assert result.units == ("-",)
@@ -117,7 +117,7 @@ def test_a_trial_point_that_balloons_is_a_rejected_step_not_the_end():
     directly, forward says why."""
     from inflatables.identify.inverse import NotHeld, run_forward
 
-    soft = Target(PARTICLE, np.array([0.0, 40.0]), np.ones(2), np.zeros(2), label="soft")
+    soft = MeasuredParticle(PARTICLE, np.array([0.0, 40.0]), np.ones(2), np.zeros(2), label="soft")
     k = run_forward((SETUP, (0.003,), soft))
     assert k.shape == (2,) and np.isnan(k).all()
     with pytest.raises(NotHeld, match="cannot be held"):

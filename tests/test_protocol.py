@@ -9,18 +9,12 @@ import numpy as np
 import pytest
 
 from inflatables.cli import main
-from inflatables.experiment import protocol as protocol_module
-from inflatables.experiment.protocol import (
-    Compressions,
-    Inflated,
-    PressureLimitError,
-    Protocol,
-    SolverStats,
-    compress,
-    experiment,
-    inflate,
-    run_curve,
-)
+from inflatables.experiment import setup as experiment_setup
+from inflatables.experiment.curve import run_curve
+from inflatables.experiment.protocol import Inflated, PressureLimitError, Protocol, SolverStats
+from inflatables.experiment.schedule import Compressions
+from inflatables.experiment.setup import experiment
+from inflatables.experiment.steps import compress, inflate
 from inflatables.geometry.meshing import mesh_particle
 from inflatables.geometry.particles import TypeI
 from inflatables.models.continuum import ContinuumModel
@@ -157,7 +151,7 @@ def test_limit_point_is_recognised_from_the_pressure_volume_path():
     """A thin neo-Hookean balloon, p = 2 mu (t/R)(1/l - 1/l^7), has its pressure maximum at
     l = 7^(1/6) = 1.383: approaching it, dp/dV -> 0 and the diagnosis says limit point;
     far from it, it does not."""
-    from inflatables.experiment.protocol import _limit_diagnosis
+    from inflatables.experiment.steps import _limit_diagnosis
 
     lam = np.linspace(1.0, 1.37, 12)
     p = 2 * 0.03 * 0.1 * (1 / lam - lam**-7)
@@ -217,7 +211,7 @@ def test_a_sweep_on_the_factoriser_its_process_kept_is_a_fresh_ones():
     mesh = mesh_particle(spec, 2.0, 0, *model.mesh_options)
     exp = experiment(spec, model, mesh, Protocol((0.0, kpa_to_mpa(3.0))))
     states = inflate(exp, exp.factoriser(), SolverStats(), lambda n: None)
-    protocol_module._SWEEP_FACTORISER.clear()
+    experiment_setup._SWEEP_FACTORISER.clear()
     fresh = compress(exp, states[1].pressure, states[1].x)
     assert exp.sweep_factoriser() is exp.sweep_factoriser()  # kept, by the mesh's ordering
     compress(exp, states[0].pressure, states[0].x)

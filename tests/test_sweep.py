@@ -11,7 +11,7 @@ import pytest
 
 from inflatables.cli import main
 from inflatables.design.space import DesignSpace, parse_bounds
-from inflatables.design.sweep import Sweep, atlas_rows, outcome_rows, run_sweep
+from inflatables.design.sweep import DesignSweep, atlas_rows, outcome_rows, run_sweep
 from inflatables.experiment.simulate import pressures_mpa
 from inflatables.models.continuum import ContinuumModel
 from inflatables.units import mpa_to_kpa
@@ -55,10 +55,10 @@ def test_bounds_errors_name_the_ratio_and_the_range():
 TINY = dict(bounds="r_over_t=0.5:1,R_over_t=4:6,H_over_t=4:6", pressures="0,0.25psi")
 
 
-def _tiny_sweep() -> Sweep:
+def _tiny_sweep() -> DesignSweep:
     space = DesignSpace("I", parse_bounds(TINY["bounds"]), thickness=2.0)
     pressures = tuple(float(p) for p in mpa_to_kpa(pressures_mpa(TINY["pressures"])))
-    return Sweep(space, 2, ContinuumModel(), pressures, mesh_per_t=1.5)
+    return DesignSweep(space, 2, ContinuumModel(), pressures, mesh_per_t=1.5)
 
 
 @pytest.mark.slow

@@ -10,7 +10,7 @@ import pytest
 from threadpoolctl import threadpool_info, threadpool_limits
 
 from inflatables import threads
-from inflatables.experiment.protocol import worker_init
+from inflatables.experiment.schedule import worker_init
 
 
 def _blas_threads() -> list[int]:

@@ -11,7 +11,8 @@ import warnings as _warnings
 from . import moved as _moved
 from .core.energy import Total
 from .core.mesh import Mesh
-from .experiment.protocol import PressureLimitError, Protocol, run_curve
+from .experiment.curve import run_curve
+from .experiment.protocol import PressureLimitError, Protocol
 from .experiment.simulate import SimulationResult
 from .experiment.simulate import simulate as _simulate
 from .geometry.meshing import MeshingError, mesh_particle

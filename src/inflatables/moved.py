@@ -115,3 +115,22 @@ def install() -> None:
     """Put the finder on ``sys.meta_path`` (once)."""
     if not any(isinstance(f, _Finder) for f in sys.meta_path):
         sys.meta_path.append(_Finder())
+
+
+def renamed(module: str, names: dict[str, str]):
+    """A module ``__getattr__`` for names renamed in 0.7 (``{"Sweep": "CompressionSweep"}``):
+    the old name gives the new object, with a DeprecationWarning (removed in 0.8)."""
+
+    def module_getattr(name: str):
+        new = names.get(name)
+        if new is None:
+            raise AttributeError(f"module {module!r} has no attribute {name!r}")
+        warnings.warn(
+            f"{module}.{name} is {module}.{new} since inflatables 0.7 (the old name is "
+            "removed in 0.8)",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return getattr(sys.modules[module], new)
+
+    return module_getattr

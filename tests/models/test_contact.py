@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from inflatables.core.mesh import mirror_eighth
-from inflatables.experiment.protocol import Protocol, run_curve
+from inflatables.experiment.curve import run_curve
+from inflatables.experiment.protocol import Protocol
 from inflatables.geometry.meshing import mesh_particle
 from inflatables.geometry.particles import TypeI
 from inflatables.models.contact import FlatContact, RoughContact

@@ -11,7 +11,9 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from inflatables.experiment.protocol import Protocol, SolverStats, compress, experiment, inflate
+from inflatables.experiment.protocol import Protocol, SolverStats
+from inflatables.experiment.setup import experiment
+from inflatables.experiment.steps import compress, inflate
 from inflatables.geometry.meshing import mesh_particle
 from inflatables.geometry.particles import TypeI
 from inflatables.materials.files import PRESETS

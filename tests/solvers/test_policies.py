@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from inflatables.experiment.protocol import Protocol, run_curve
+from inflatables.experiment.curve import run_curve
+from inflatables.experiment.protocol import Protocol
 from inflatables.models.network import SpringModel
 from inflatables.solvers import SolverOptions
 

@@ -26,8 +26,8 @@ from ..geometry.particles import GeometryError
 from ..identify.inverse import (
     MAX_MISFIT,
     CalibrationError,
+    MeasuredParticle,
     Setup,
-    Target,
     calibrate,
     check_identifiable,
     parameter_kinds,
@@ -137,7 +137,7 @@ def run(args: argparse.Namespace) -> int:
                       friction=args.friction, mesh_size=args.mesh_size, seed=args.seed,
                       protocol=protocol,
                       fabrication=fabrication_from_args(args, particle))  # fmt: skip
-        target = Target(particle, measured.pressure_kpa, measured.k, measured.k_std,
+        target = MeasuredParticle(particle, measured.pressure_kpa, measured.k, measured.k_std,
                         label=Path(args.experiments).name)  # fmt: skip
         check_identifiable(setup, fit, parameter_kinds(args.law, len(setup.constants), fit,
                                                        particle))  # fmt: skip

@@ -27,19 +27,11 @@ import sys
 import time
 from pathlib import Path
 
-from ..design.problem import (
-    DesignError,
-    Fabrication,
-    Problem,
-    atlas_warning,
-    design,
-    load_atlas,
-    parse_fixes,
-    parse_target,
-    predicted_meets,
-    shipped_atlas,
-)
+from ..design.atlas import atlas_warning, load_atlas, shipped_atlas
+from ..design.problem import MouldLimits, Problem, parse_fixes
 from ..design.space import parse_bounds
+from ..design.targets import DesignError, parse_target
+from ..design.verify import design, predicted_meets
 from ..output.files import write_table
 from ..output.folder import OutputError, OutputWriteError, check_cache_folder, reserve
 from ..version import __version__
@@ -126,7 +118,7 @@ def problem_from_args(args: argparse.Namespace):
         bounds.update(parse_bounds(args.bounds))
     except ValueError as exc:
         raise DesignError(str(exc)) from None
-    fab = Fabrication(args.min_wall_mm, args.max_wall_mm, args.min_fillet_mm)
+    fab = MouldLimits(args.min_wall_mm, args.max_wall_mm, args.min_fillet_mm)
     surrogate = load_atlas(kind, None if args.atlas is None else Path(args.atlas))
     problem = Problem(surrogate, kind, targets, fixes, bounds, fab)
     verify = args.verify if args.verify is not None else int(data.get("verify", 2))

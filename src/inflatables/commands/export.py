@@ -15,6 +15,7 @@ and the section y = 0) and DIR/inputs.json.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
 
@@ -131,7 +132,7 @@ meshio reading it back) and DIR/expected.json (our own answers: the cavity volum
 inflation, mm^3, and the whole plate's force at each closure, N). The eighth model,
 the material, the symmetry planes, the follower cavity pressure, the rigid plate with
 penalty contact and friction, and the steps (inflate, then one step per closure) are
-described in inflatables.decks."""
+described in inflatables.export.decks."""
 
 
 def _fail(what: str, message: str, code: int) -> int:
@@ -237,13 +238,34 @@ def _continuum_model(args: argparse.Namespace):
     return model_from_args(full)  # type: ignore[arg-type]
 
 
+def deck_run(particle, model, pressure: float, mesh_size: float = 2.0, seed: int = 0,
+             step: float = 0.35, closure: float | None = None):
+    """Our run of the case a deck is written for (:class:`inflatables.export.decks.DeckRun`):
+    the eighth model meshed at ``mesh_size`` (mm), inflated to 0 and ``pressure`` (MPa)
+    and closed in steps of ``step`` mm to ``closure`` mm (default the protocol's 2 mm)."""
+    from ..experiment.curve import run_curve
+    from ..experiment.protocol import Protocol
+    from ..export.decks import DeckRun, check_model
+    from ..geometry.meshing import mesh_particle
+    from ..solvers import SolverOptions
+
+    model = check_model(model)
+    if not (math.isfinite(pressure) and pressure >= 0):
+        raise ValueError(f"pressure = {pressure!r} MPa: must be >= 0")
+    mesh = mesh_particle(particle, mesh_size, seed, model.order, model.symmetry)
+    built = model.build(mesh, particle)
+    protocol = Protocol(tuple(sorted({0.0, float(pressure)})), step=step, closure=closure)
+    curve = run_curve(particle, model, mesh, protocol, SolverOptions(), jobs=1, built=built)
+    return DeckRun(particle, model, mesh, built, curve, mesh_size, seed)
+
+
 def _run_inp(args: argparse.Namespace) -> int:
     from ..experiment.simulate import pressures_mpa
-    from ..export.decks import export_inp
+    from ..export.decks import check_model, write_decks
 
     try:
         spec = particle_from_args(args)
-        model = _continuum_model(args)
+        model = check_model(_continuum_model(args))
         try:
             values = list(pressures_mpa(args.pressure))
         except ValueError as exc:
@@ -258,8 +280,9 @@ def _run_inp(args: argparse.Namespace) -> int:
     with reservation:
 
         def write(tmp: Path) -> None:
-            expected.update(export_inp(spec, model, tmp, values[0], args.mesh_size, args.seed,
-                                       args.step, args.closure_mm))  # fmt: skip
+            run = deck_run(spec, model, values[0], args.mesh_size, args.seed, args.step,
+                           args.closure_mm)  # fmt: skip
+            expected.update(write_decks(run, tmp))
             write_marker(tmp, {"tool": "inflatables", "version": __version__,
                                "command": "export inp", "particle": spec.describe(),
                                "model": model.describe(), "pressure_kPa": values[0] * 1e3,

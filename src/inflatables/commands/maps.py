@@ -10,7 +10,8 @@ import sys
 import time
 from pathlib import Path
 
-from ..design.problem import DesignError, atlas_warning, load_atlas
+from ..design.atlas import atlas_warning, load_atlas
+from ..design.targets import DesignError
 from ..output.folder import OutputError, OutputWriteError, reserve
 from . import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK
 from .simulate import number

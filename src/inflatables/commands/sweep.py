@@ -32,7 +32,7 @@ import numpy as np
 
 from ..design.adaptive import AIMS, select
 from ..design.space import DEFAULT_BOUNDS, METHODS, DesignSpace, parse_bounds
-from ..design.sweep import DEFAULT_PRESSURES_KPA, Sweep, atlas_rows, outcome_rows, run_sweep
+from ..design.sweep import DEFAULT_PRESSURES_KPA, DesignSweep, atlas_rows, outcome_rows, run_sweep
 from ..experiment.simulate import pressures_mpa
 from ..models.continuum import ContinuumModel
 from ..output.files import write_table
@@ -95,7 +95,7 @@ def add_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
 
 
-def _sweep(args: argparse.Namespace) -> Sweep:
+def _sweep(args: argparse.Namespace) -> DesignSweep:
     space = DesignSpace(args.particle, parse_bounds(args.bounds), args.thickness_mm)
     if args.pressures is None:
         pressures = DEFAULT_PRESSURES_KPA
@@ -105,11 +105,11 @@ def _sweep(args: argparse.Namespace) -> Sweep:
                                                              strict=True)):
             raise ValueError(f"--pressures {args.pressures}: must start at 0 and increase "
                              "(k/k0 needs k at p = 0)")  # fmt: skip
-    return Sweep(space, args.n, ContinuumModel(), pressures, args.mesh_per_t, args.seed,
+    return DesignSweep(space, args.n, ContinuumModel(), pressures, args.mesh_per_t, args.seed,
                  args.method)  # fmt: skip
 
 
-def _fitted(sweep: Sweep, points, results, cache: Path):
+def _fitted(sweep: DesignSweep, points, results, cache: Path):
     """The surrogate of the sweep's results so far (its fit kept in ``cache``/fits, so a
     resumed sweep re-derives its rounds without optimising again)."""
     from ..design.surrogate import Surrogate, design_quantities
@@ -121,7 +121,7 @@ def _fitted(sweep: Sweep, points, results, cache: Path):
     return Surrogate(sweep.space.bounds, data["x"], data["values"]).fit_cached(cache / FITS)
 
 
-def _pool(sweep: Sweep, cache: Path) -> np.ndarray:
+def _pool(sweep: DesignSweep, cache: Path) -> np.ndarray:
     """The adaptive sampling's candidates (:meth:`DesignSpace.candidates`), kept in
     ``cache``/fits under a key of the space, the seed, the package version and the
     results schema: the feasibility check of 1024 type II points takes about 2 min."""
@@ -143,7 +143,9 @@ def _pool(sweep: Sweep, cache: Path) -> np.ndarray:
     return pool
 
 
-def _extend(sweep: Sweep, points, results, pool, m: int, cache: Path) -> tuple[Sweep, dict]:
+def _extend(
+    sweep: DesignSweep, points, results, pool, m: int, cache: Path
+) -> tuple[DesignSweep, dict]:
     """The sweep with ``m`` more designs from ``pool`` (ratios, (c, d)) where the
     surrogate of its results so far is least sure (:func:`inflatables.adaptive.select`),
     and what was picked. A pool point already in the sweep is not picked again."""
@@ -155,7 +157,7 @@ def _extend(sweep: Sweep, points, results, pool, m: int, cache: Path) -> tuple[S
     return replace(sweep, extra=sweep.extra + rows), {"designs": len(points), "scores": scores}
 
 
-def _check_meshes(args: argparse.Namespace, sweep: Sweep, cases) -> None:
+def _check_meshes(args: argparse.Namespace, sweep: DesignSweep, cases) -> None:
     """Refuse a mesh size no design can be meshed at; warn for one some designs cannot
     (those end ``failed``, with the reason, :func:`inflatables.study.run_case`)."""
     problems = [(c, c.mesh_problem()) for c in cases]

@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 
 from ..output.report import Section, write_report
-from .problem import DesignResult, Problem
+from .problem import Problem
+from .verify import DesignResult
 
 
 def _curves(problem: Problem, result: DesignResult) -> list[dict]:

@@ -33,6 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.contracts import ParticleModel
+from ..moved import renamed
 from ..studies.runner import Case, cached_results, in_cache, run_case, run_study
 from ..units import psi_to_kpa
 from .space import DesignPoint, DesignSpace
@@ -43,7 +44,7 @@ DEFAULT_PRESSURES_KPA = tuple(float(p) for p in psi_to_kpa(np.arange(0.0, 1.001,
 
 
 @dataclass(frozen=True)
-class Sweep:
+class DesignSweep:
     """A design sweep: the space, its sample and how each design is simulated (the
     model, the pressures in kPa, the mesh size as a multiple of t)."""
 
@@ -116,7 +117,7 @@ def dask_client(scheduler: str | None = None, workers: int | None = None):
 
 
 def run_sweep(
-    sweep: Sweep,
+    sweep: DesignSweep,
     cache: Path,
     scheduler: str | None = None,
     workers: int | None = None,
@@ -213,3 +214,7 @@ def atlas_rows(points: Sequence[DesignPoint], results: Sequence[dict | None]) ->
             rows["radius_mm"].append(float(radius[i]))
             rows["R_over_R0"].append(float(radius[i] / radius[0]))
     return rows
+
+
+#: the names of 0.6 (deprecated, removed in 0.8)
+__getattr__ = renamed(__name__, {"Sweep": "DesignSweep"})

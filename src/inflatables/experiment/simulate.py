@@ -23,7 +23,8 @@ from ..models.network import SpringModel
 from ..solvers import SolverOptions
 from ..units import kpa_to_mpa, kpa_to_psi, mpa_to_kpa, parse_pressures
 from ..version import __version__
-from .protocol import Curve, Protocol, run_curve
+from .curve import run_curve
+from .protocol import Curve, Protocol
 
 #: The paper's pressures: 0 to 1 psi in 0.1 psi steps.
 PAPER_PRESSURES = "0:1:11psi"

@@ -31,7 +31,7 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from ..geometry.meshing import MeshingError, _profile_face, gmsh_session
+from ..geometry.meshing import MeshingError, gmsh_session, profile_face
 from ..geometry.particles import TypeI, TypeII
 
 
@@ -100,8 +100,8 @@ def particle_solid(model, spec: TypeI | TypeII, inlet: Inlet = Inlet()) -> int:
     inlet.check(spec)
     occ = model.occ
     model.add("particle")
-    solid_face = _profile_face(occ, spec.outer_profile())
-    hole_face = _profile_face(occ, spec.cavity_profile())
+    solid_face = profile_face(occ, spec.outer_profile())
+    hole_face = profile_face(occ, spec.cavity_profile())
     cut, _ = occ.cut([(2, solid_face)], [(2, hole_face)])
     revolved = occ.revolve(cut, 0, 0, 0, 0, 0, 1, 2 * math.pi)
     volumes = [(d, t) for d, t in revolved if d == 3]
@@ -168,14 +168,14 @@ def export_cad(spec: TypeI | TypeII, folder: Path, inlet: Inlet = Inlet(),
         gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 24)  # 24 segments per circle
         gmsh.option.setNumber("Mesh.Binary", 1)
         gmsh.model.mesh.generate(2)
-        write_stl(stl, *_surface(gmsh.model, tag))
+        write_stl(stl, *surface_mesh(gmsh.model, tag))
     triangles = read_stl(stl)
     return CadExport(step, stl, volume, spec.solid_volume() - inlet.volume(spec),
                      enclosed_volume(triangles), len(triangles),
                      is_watertight(triangles))  # fmt: skip
 
 
-def _surface(model, volume: int) -> tuple[np.ndarray, np.ndarray]:
+def surface_mesh(model, volume: int) -> tuple[np.ndarray, np.ndarray]:
     """Nodes (N, 3) and triangles (T, 3) of the meshed boundary of ``volume``, without
     the zero-area triangles gmsh leaves where a revolved face meets the axis."""
     tags, xyz, _ = model.mesh.getNodes()

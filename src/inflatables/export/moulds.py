@@ -38,9 +38,9 @@ from pathlib import Path
 import numpy as np
 
 from .. import interrupts
-from ..geometry.meshing import MeshingError, _profile_face, gmsh_session
+from ..geometry.meshing import MeshingError, gmsh_session, profile_face
 from ..geometry.particles import RevolvedProfile, TypeI, TypeII
-from .cad import _surface, is_watertight, self_intersections, write_stl
+from .cad import is_watertight, self_intersections, surface_mesh, write_stl
 
 
 @dataclass(frozen=True)
@@ -72,7 +72,7 @@ class MouldOptions:
 
 
 def _revolved(occ, profile: RevolvedProfile) -> list[tuple[int, int]]:
-    face = _profile_face(occ, profile)
+    face = profile_face(occ, profile)
     return [(d, t) for d, t in occ.revolve([(2, face)], 0, 0, 0, 0, 0, 1, 2 * math.pi) if d == 3]
 
 
@@ -239,7 +239,7 @@ def export_moulds(spec: TypeI | TypeII, folder: Path, options: MouldOptions = Mo
         gmsh.model.mesh.generate(2)
         for name, tag in tags.items():
             interrupts.check()  # Ctrl-C or SIGTERM: stop between parts
-            nodes, tri = _surface(gmsh.model, tag)
+            nodes, tri = surface_mesh(gmsh.model, tag)
             used = np.unique(tri)
             index = np.full(len(nodes), -1)
             index[used] = np.arange(len(used))

@@ -86,7 +86,7 @@ def _restore(handlers: dict) -> None:
 # -- 1. the builder ---------------------------------------------------------------------
 
 
-def _profile_face(occ, p: RevolvedProfile) -> int:
+def profile_face(occ, p: RevolvedProfile) -> int:
     """Add the rounded rectangle ``p`` in the y = 0 plane (x = rho) and return its face tag."""
     eps = 1e-9 * max(p.rho_outer, p.half_height)
     ri, ro, h = p.rho_inner, p.rho_outer, p.half_height
@@ -178,8 +178,8 @@ def build_particle(
     scale = max(outer.rho_outer, outer.half_height)
     occ = model.occ
     model.add("particle")
-    solid_face = _profile_face(occ, outer)
-    hole_face = _profile_face(occ, cavity)
+    solid_face = profile_face(occ, outer)
+    hole_face = profile_face(occ, cavity)
     cut, _ = occ.cut([(2, solid_face)], [(2, hole_face)])
     if eighth:
         upper = occ.addRectangle(0, 0, 0, 1.5 * outer.rho_outer, 1.5 * outer.half_height)

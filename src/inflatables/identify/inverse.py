@@ -1,6 +1,6 @@
 """Inverse finite-element fit: material constants (and geometry) from measured k(p).
 
-A :class:`Target` is one measured particle: its geometry, the pressures (kPa) and the
+A :class:`MeasuredParticle` is one measured particle: its geometry, the pressures (kPa) and the
 measured k (N/mm) with their standard deviations. :func:`calibrate` fits the named
 parameters so that the continuum model's k(p), run by the paper's protocol at the
 measured pressures, meets the measured k of every target in the least-squares sense:
@@ -43,13 +43,16 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from .. import interrupts
-from ..experiment.protocol import Protocol, run_curve, worker_init
+from ..experiment.curve import run_curve
+from ..experiment.protocol import Protocol
+from ..experiment.schedule import worker_init
 from ..geometry.particles import TypeI, TypeII
 from ..materials.laws import get_law
 from ..materials.material import Material
 from ..models.contact import FlatContact
 from ..models.continuum import ContinuumModel
 from ..models.fabrication import Fabrication
+from ..moved import renamed
 from ..solvers import SolverOptions
 from ..tasks import freeze, run_frozen
 from ..units import kpa_to_mpa
@@ -68,7 +71,7 @@ MAX_MISFIT = 0.3
 
 
 @dataclass(frozen=True, eq=False)
-class Target:
+class MeasuredParticle:
     """One measured particle: geometry, pressures (kPa), k and its std (N/mm)."""
 
     particle: TypeI | TypeII
@@ -203,7 +206,7 @@ def check_identifiable(setup: Setup, names, kinds) -> None:
                 raise ValueError(f"fit: {n} with a modulus ratio of 1 changes nothing")
 
 
-def forward(setup: Setup, constants: tuple[float, ...], target: Target) -> np.ndarray:
+def forward(setup: Setup, constants: tuple[float, ...], target: MeasuredParticle) -> np.ndarray:
     """k (N/mm) of the continuum model at the target's pressures (one forward run, one
     process); CalibrationError if the run gives no result."""
     from ..experiment.protocol import PressureLimitError
@@ -258,7 +261,7 @@ def run_forward(task):
 
 
 def calibrate(
-    targets: list[Target],
+    targets: list[MeasuredParticle],
     setup: Setup,
     fit: tuple[str, ...],
     relative_sigma: float = 0.02,
@@ -428,3 +431,7 @@ def calibrate(
 
 def _shown(value: float, unit: str) -> str:
     return f"{value * 1e3:.5g} kPa" if unit == "MPa" else f"{value:.5g} {unit}"
+
+
+#: the names of 0.6 (deprecated, removed in 0.8)
+__getattr__ = renamed(__name__, {"Target": "MeasuredParticle"})

@@ -22,7 +22,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..experiment.protocol import run_curve
+from ..experiment.curve import run_curve
 from ..materials.files import Uncertainty
 
 

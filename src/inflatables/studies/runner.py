@@ -33,7 +33,8 @@ import numpy as np
 
 from .. import interrupts
 from ..core.contracts import ParticleModel
-from ..experiment.protocol import PressureLimitError, worker_init
+from ..experiment.protocol import PressureLimitError
+from ..experiment.schedule import worker_init
 from ..geometry.particles import TypeI, TypeII
 from ..output.folder import write_atomically
 from ..solvers import SolverOptions

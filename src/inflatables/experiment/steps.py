@@ -1,0 +1,225 @@
+"""The experiment's two steps on one mesh: :func:`inflate` (the free particle from one
+pressure to the next) and :func:`compress` (touch, then close the plates step by step at
+fixed pressure), with the predictors they start each equilibrium from and the diagnosis
+of a pressure the particle cannot hold (a limit point of the pressure-volume path, or
+the minimiser).
+
+How an equilibrium is found (FIRE fallback, increment cutting, staggered friction) is
+the business of :mod:`inflatables.solvers.policies`; the steps only say what is solved,
+in which order, and what is measured.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ..core.contracts import ContactTerm
+from ..core.energy import Total
+from ..solvers import (
+    Cholesky,
+    ConvergenceError,
+    MinimizeResult,
+    SecantMemory,
+)
+from ..solvers.lagging import FollowingLag
+from ..solvers.policies import SolverStats, cut_increments
+from ..terms.pressure import PressureLoad
+from ..units import mpa_to_kpa
+from .analysis import rigid_align
+from .protocol import CompressionSweep, Inflated, PressureLimitError
+from .setup import ONE_PLATE_MIRRORED, Experiment
+
+
+def _extrapolate(history: list[tuple[float, np.ndarray]], s: float) -> np.ndarray:
+    """Linear predictor from the last two (parameter, state) pairs at parameter ``s``."""
+    if len(history) < 2:
+        return history[-1][1]
+    (s1, x1), (s2, x2) = history[-2], history[-1]
+    return x2 + (x2 - x1) * ((s - s2) / (s2 - s1))
+
+
+def inflate(
+    exp: Experiment, linear: Cholesky, stats: SolverStats, tick,
+    reached: Callable[[Inflated], None] | None = None,
+) -> list[Inflated]:  # fmt: skip
+    """The inflation sweep: equilibrium at each pressure, from the previous one
+    (``reached(state)`` is called with each as soon as it is found).
+
+    A pressure is first applied in one increment (from a linear predictor where the
+    equilibrium policy wants one, :attr:`Equilibrium.extrapolates`); if that does not
+    converge the increment is halved. The inflated state of a free particle is
+    defined up to a rigid motion; it is moved back onto the undeformed mesh (least
+    squares), so that its registry with the plates does not depend on the minimiser's
+    drift.
+    """
+    inflated: list[Inflated] = []
+    history = [(0.0, exp.mesh.nodes.copy())]
+    # The step cap guards contact. The condensed Newton inflates without it (6 iterations
+    # instead of 12 from the undeformed mesh); the spring network keeps it: uncapped, its
+    # quasi-Newton reaches other inflated states (the 1 mm quickstart's k at 1 psi: -1.6%).
+    free = replace(exp.solve, max_step=np.inf) if exp.solve.dilatation is not None else exp.solve
+    for p in map(float, exp.protocol.pressures):
+        x, reuse = history[-1][1], len(inflated) > 1
+
+        def at(target: float, p: float = p, reuse: bool = reuse) -> MinimizeResult:
+            nonlocal x
+            energy = Total((exp.built.elastic, PressureLoad(exp.volume, target)))
+            predicted = (
+                exp.solve.extrapolates and target == p and x is history[-1][1] and len(history) > 1
+            )
+            start = _extrapolate(history, target) if predicted else x
+            res = free(energy, start, f"inflation to {mpa_to_kpa(target):.4g} kPa",
+                       linear=linear, reuse_base=reuse,
+                       predicted_from=x if predicted else None)  # fmt: skip
+            stats.add(res)
+            x = res.x
+            return res
+
+        try:
+            results, cuts = cut_increments(at, history[-1][0], p)
+        except ConvergenceError as exc:
+            raise _pressure_limit(exp, p, inflated, exc) from exc
+        res = results[-1]
+        stats.cuts += cuts
+        stats.equilibrium(res.max_force)
+        x = rigid_align(res.x, exp.mesh.nodes) if exp.built.align else res.x
+        if p > 0:
+            history.append((p, x))
+        inflated.append(Inflated(p, x, res.iterations))
+        tick(1)
+        if reached is not None:
+            reached(inflated[-1])
+    return inflated
+
+
+def _pressure_limit(exp: Experiment, p: float, inflated: list[Inflated], exc) -> Exception:
+    held = mpa_to_kpa(inflated[-1].pressure) if inflated else 0.0
+    path = [(s.pressure, exp.built.volume_factor * exp.volume.value(s.x)) for s in inflated]
+    return PressureLimitError(
+        f"pressure p = {mpa_to_kpa(p):.4g} kPa cannot be held by this particle: {exc}; the "
+        f"highest pressure reached was {held:.4g} kPa. " + _limit_diagnosis(path),
+        held_kpa=float(held),
+    )
+
+
+#: dp/dV below this fraction of its largest value marks an inflation limit point.
+LIMIT_SLOPE = 0.35
+
+
+def _limit_diagnosis(pv: list[tuple[float, float]]) -> str:
+    """Why inflation stopped, from the pressure-volume path ``[(p, V), ...]`` reached.
+
+    Near a limit point (a balloon's maximum pressure) the pressure-volume slope dp/dV
+    falls to zero; a slope still close to its largest value points instead to the solver.
+    """
+    if len(pv) < 3:
+        return "Too few pressures were held to tell a limit point from a solver failure"
+    p, v = np.array(pv).T
+    slopes = np.diff(p) / np.diff(v)
+    ratio = slopes[-1] / slopes.max()
+    text = (
+        f"dp/dV fell from at most {mpa_to_kpa(slopes.max()):.3g} to "
+        f"{mpa_to_kpa(slopes[-1]):.3g} kPa/mm^3 ({100 * ratio:.0f}%)"
+    )
+    if ratio < LIMIT_SLOPE:
+        return text + ": a limit point, the particle balloons (no equilibrium at higher p)"
+    return text + ": not a limit point by this measure; the minimiser may need more time"
+
+
+@dataclass
+class _Plates:
+    """The state of a compression sweep between closure steps."""
+
+    contact: ContactTerm
+    x: np.ndarray
+    history: list[tuple[float, np.ndarray]]
+
+
+def compress(exp: Experiment, pressure: float, x_inflated: np.ndarray) -> CompressionSweep:
+    """Touch, then close the plates step by step at fixed pressure.
+
+    Rough plates start each step from the previous equilibrium (on the corrugated lattice
+    a predictor can select a neighbouring local minimum); smooth ones from a linear
+    predictor of the last two equilibria, which halves the Newton iterations of a step.
+    After the first step the quasi-Newton base is the exact Hessian factorised near the
+    previous equilibrium. A closure increment that does not converge is halved; the
+    intermediate closures are solved and committed in turn (friction sees a finer
+    loading path) and only the protocol's closures are recorded.
+
+    A sweep starts from a factoriser without numeric state (its pattern and analysis
+    kept from the process's last sweep of the mesh, :meth:`Experiment.sweep_factoriser`)
+    and a fresh secant memory, so its result depends on its own pressure and inflated
+    state only, not on which other pressures were asked
+    for nor on the order the sweeps run in (serially or in parallel).
+    """
+    linear = exp.sweep_factoriser()
+    load = PressureLoad(exp.volume, pressure)
+    contact = exp.built.contact.with_anchors(x_inflated)
+    left0, right0 = contact.touching(x_inflated)
+    state = _Plates(contact, x_inflated, [(0.0, x_inflated)])
+    secants = SecantMemory(50, x_inflated.size) if exp.solve.method == "quasi-newton" else None
+    stats = SolverStats()
+    factor = exp.built.force_factor
+    forces, others, iterations = [0.0], [0.0], []
+    for step, delta in enumerate(map(float, exp.closures)):
+        what = f"compression by {delta:.3g} mm at {mpa_to_kpa(pressure):.4g} kPa"
+
+        def close(target: float, step: int = step, what: str = what) -> MinimizeResult:
+            if not np.isclose(target, exp.closures[step]):
+                what = f"{what} (closure {target:.4g} mm)"
+            plates = _moved(state.contact, exp.protocol.moving, left0, right0, target)
+            predicted = plates.smooth and len(state.history) > 1
+            start = _extrapolate(state.history, target) if predicted else state.x
+            if not predicted and exp.protocol.moving == "one":
+                # the particle starts where the plates' midplane has moved (as it does
+                # in the symmetric closure), not squeezed from one side
+                start = start.copy()
+                start[:, 0] -= 0.5 * (target - state.history[-1][0])
+            before = stats.iterations
+
+            def solve(
+                term: ContactTerm, x: np.ndarray, reuse: bool, tol_factor: float,
+                following: bool = False,
+            ) -> MinimizeResult:  # fmt: skip
+                """``following``: the lag of ``term`` follows the Newton iterate."""
+                origin = state.x if predicted and x is start else None
+                lagging = FollowingLag((exp.built.elastic, load), term) if following else None
+                res = exp.solve(Total((exp.built.elastic, load, term)), x, what,
+                                tol=exp.solve.force_tol * tol_factor, linear=linear,
+                                secants=secants, reuse_base=reuse,
+                                predicted_from=origin, lagging=lagging)  # fmt: skip
+                stats.add(res)
+                return res
+
+            def follow(term: ContactTerm, x: np.ndarray, reuse: bool) -> MinimizeResult:
+                return solve(term, x, reuse, 1.0, following=True)
+
+            coupled = exp.solve.method == "newton" and hasattr(plates, "lag_coupling")
+            res, plates = exp.staggering.solve(solve, plates, start, step > 0, what,
+                                               follow if coupled else None)  # fmt: skip
+            state.x, state.contact = res.x, plates.committed(res.x)
+            state.history.append((target, res.x))
+            iterations.append(stats.iterations - before)
+            stats.equilibrium(res.max_force)
+            return res
+
+        _, cuts = cut_increments(close, state.history[-1][0], delta)
+        stats.cuts += cuts
+        f_right, f_left = state.contact.plate_forces(state.x)
+        forces.append(factor * f_right)
+        others.append(factor * f_left)
+    return CompressionSweep(np.array(forces), np.array(others), iterations, state.x, stats)
+
+
+def _moved(contact: ContactTerm, moving: str, left0: float | None, right0: float,
+           closure: float) -> ContactTerm:  # fmt: skip
+    """The plates closed by ``closure`` (mm) from their first contact at (left0, right0):
+    both by half (``moving="both"``), or the right one by all of it (``"one"``)."""
+    if moving == "one":
+        if left0 is None:
+            raise ValueError(ONE_PLATE_MIRRORED)
+        return contact.moved(left0, right0 - closure)
+    return contact.moved(None if left0 is None else left0 + closure / 2, right0 - closure / 2)
