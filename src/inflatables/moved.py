@@ -20,17 +20,20 @@ import warnings
 MOVED: dict[str, tuple[str, ...]] = {
     "inflatables.mesh": ("inflatables.core.mesh",),
     "inflatables.elements": ("inflatables.core.elements",),
-    "inflatables.energy": ("inflatables.core.energy",),
+    "inflatables.energy": ("inflatables.core.energy", "inflatables.core.hessian"),
     "inflatables.contracts": ("inflatables.core.contracts",),
     "inflatables.meshing": ("inflatables.geometry.meshing",),
-    "inflatables.verification": ("inflatables.geometry.specimens",),
+    "inflatables.verification": ("inflatables.geometry.specimens",
+                                 "inflatables.materials.homogeneous"),
     "inflatables.laws": ("inflatables.materials.laws",),
     "inflatables.material_files": ("inflatables.materials.files",),
     "inflatables.homogeneous": ("inflatables.materials.homogeneous",),
     "inflatables.material_fit": ("inflatables.materials.fit",),
     "inflatables.fabrication": ("inflatables.models.fabrication",),
     "inflatables.calibration": ("inflatables.models.network_modulus",),
-    "inflatables.protocol": ("inflatables.experiment.protocol",),
+    "inflatables.protocol": ("inflatables.experiment.protocol", "inflatables.experiment.setup",
+                             "inflatables.experiment.steps", "inflatables.experiment.schedule",
+                             "inflatables.experiment.curve"),
     "inflatables.analysis": ("inflatables.experiment.analysis",),
     "inflatables.simulation": ("inflatables.experiment.simulate",),
     "inflatables.estimates": ("inflatables.experiment.estimates",),
@@ -50,7 +53,7 @@ MOVED: dict[str, tuple[str, ...]] = {
     "inflatables.moulds": ("inflatables.export.moulds",),
     "inflatables.decks": ("inflatables.export.decks",),
     "inflatables.output_folder": ("inflatables.output.folder",),
-    "inflatables.io": ("inflatables.output.files",),
+    "inflatables.io": ("inflatables.output.files", "inflatables.materials.files"),
     "inflatables.plots": ("inflatables.output.plots",),
     "inflatables.report": ("inflatables.output.report",),
 }
@@ -87,7 +90,10 @@ class _Loader(importlib.abc.Loader):
         self.targets = targets
 
     def create_module(self, spec):
-        return _Alias(spec.name, self.targets)
+        module = _Alias(spec.name, self.targets)
+        if spec.name + "." in MOVED_PACKAGES:  # an old package: its submodules import too
+            module.__path__ = []
+        return module
 
     def exec_module(self, module) -> None:
         warnings.warn(
@@ -132,5 +138,23 @@ def renamed(module: str, names: dict[str, str]):
             stacklevel=2,
         )
         return getattr(sys.modules[module], new)
+
+    return module_getattr
+
+
+def forwarded(module: str, new_module: str, names: tuple[str, ...]):
+    """A module ``__getattr__`` for names that moved to ``new_module`` in 0.7: the old
+    place gives the object, with a DeprecationWarning (removed in 0.8)."""
+
+    def module_getattr(name: str):
+        if name not in names:
+            raise AttributeError(f"module {module!r} has no attribute {name!r}")
+        warnings.warn(
+            f"{module}.{name} moved to {new_module} in inflatables 0.7 (the old place is "
+            "removed in 0.8)",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return getattr(importlib.import_module(new_module), name)
 
     return module_getattr

@@ -45,7 +45,7 @@ from ..output.files import write_table
 from ..output.folder import OutputError, OutputWriteError, reserve, write_marker
 from ..version import __version__
 from . import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK
-from .simulate import (
+from .options import (
     DEFAULT_PRESET,
     add_fabrication_args,
     add_particle_args,

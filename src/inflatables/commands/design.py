@@ -36,7 +36,7 @@ from ..output.files import write_table
 from ..output.folder import OutputError, OutputWriteError, check_cache_folder, reserve
 from ..version import __version__
 from . import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, EXIT_UNMET
-from .simulate import number
+from .options import number
 
 USAGE = ("%(prog)s --particle I|II --target EXPR [--target EXPR ...] [--fix NAME=VALUE,...] "
          "[--bounds NAME=LO:HI,...] [--verify N] --out DIR")  # fmt: skip

@@ -27,7 +27,7 @@ from ..output.files import write_table
 from ..output.folder import OutputError, OutputWriteError, reserve, write_marker
 from ..version import __version__
 from . import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK
-from .simulate import add_particle_args, number, particle_from_args, positive
+from .options import add_particle_args, number, particle_from_args, positive
 
 USAGE = "%(prog)s cad|moulds|inp [particle options as simulate] --out DIR  (see --help)"
 HELP = ("the particle as CAD (STEP, STL), its printable moulds (STL, 3MF) or input decks "
@@ -226,7 +226,7 @@ def _continuum_model(args: argparse.Namespace):
     """The continuum model the options describe (simulate's rules for the material)."""
     from types import SimpleNamespace
 
-    from .simulate import model_from_args, resolve_model
+    from .options import model_from_args, resolve_model
 
     full = SimpleNamespace(**vars(args), a=None, u_l=None, modulus=None, springs=None,
                            contact="flat", symmetry="eighth", seam_width_mm=None,

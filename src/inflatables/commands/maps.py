@@ -14,7 +14,7 @@ from ..design.atlas import atlas_warning, load_atlas
 from ..design.targets import DesignError
 from ..output.folder import OutputError, OutputWriteError, reserve
 from . import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK
-from .simulate import number
+from .options import number
 
 USAGE = "%(prog)s --particle I|II [--atlas DIR] --out DIR"
 HELP = "interactive design maps of an atlas (HTML)"

@@ -34,7 +34,7 @@ from ..output.folder import OutputError, OutputWriteError, reserve, write_marker
 from ..units import to_mpa
 from ..version import __version__
 from . import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK
-from .simulate import number, positive
+from .options import number, positive
 
 USAGE = "%(prog)s fit [MODE=]CSV [...] --law LAW --out DIR [options]  (see --help)"
 FIT_USAGE = "%(prog)s [MODE=]CSV [...] --law LAW --out DIR [options]  (see --help)"

@@ -215,7 +215,7 @@ def _with_material(cases, args) -> tuple[list, dict]:
     except MaterialFileError as exc:
         raise ValueError(f"--material {material}: {exc}") from None
     cases = [with_material(c, entry.material) for c in cases]
-    if not any(getattr(c.model, "material", None) is not None for c in cases):
+    if not any(c.model.material is not None for c in cases):
         raise ValueError(f"--material {material}: this study has no continuum case")
     if not args.uncertainty:
         return cases, {}

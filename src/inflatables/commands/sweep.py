@@ -47,7 +47,7 @@ from ..studies.runner import RESULTS_SCHEMA
 from ..units import mpa_to_kpa
 from ..version import __version__
 from . import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK
-from .simulate import number
+from .options import number
 
 USAGE = "%(prog)s --particle I|II [--n N] [--scheduler ADDRESS] [options] --out DIR"
 HELP = "fill or extend a design atlas: a sweep of particle designs on Dask"

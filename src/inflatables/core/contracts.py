@@ -12,9 +12,11 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Literal, NamedTuple, Protocol, Self, runtime_checkable
 
 import numpy as np
+import scipy.sparse as sp
 
 if TYPE_CHECKING:
     from ..geometry.particles import RevolvedProfile
+    from ..materials.material import Material
     from .hessian import BlockHessian, Hessian
     from .mesh import Mesh
 
@@ -37,6 +39,16 @@ class ParticleSpec(Protocol):
 
     @property
     def fillet_radius(self) -> float: ...
+
+    @property
+    def cap(self) -> float:
+        """The end caps' thickness (mm; t unless set apart)."""
+        ...
+
+    @property
+    def pillar_radius(self) -> float | None:
+        """The central pillar's radius Ra (mm) of a type II particle; None for type I."""
+        ...
 
     @property
     def r_over_t(self) -> float: ...
@@ -125,6 +137,11 @@ class ContactTerm(EnergyTerm, Protocol):
     4. ``plate_forces(x)``: the normal force (N) on the right and the left plate (the
        mirror's equals the right one's).
 
+    ``lag_follows``: the lagged state may follow the Newton iterate (``relagged`` at each
+    iterate), and ``lag_coupling(x)`` is the part of the tangent that adds (a sparse
+    (3N, 3N) matrix, or None where it adds nothing); otherwise the lag stays fixed within
+    an equilibrium and ``lag_coupling`` is None.
+
     ``smooth``: the energy is smooth in the closure, so a closure step may start from a
     linear predictor (a rough sphere lattice is not: a predictor can select a
     neighbouring local minimum).
@@ -135,6 +152,11 @@ class ContactTerm(EnergyTerm, Protocol):
 
     @property
     def smooth(self) -> bool: ...
+
+    @property
+    def lag_follows(self) -> bool: ...
+
+    def lag_coupling(self, x: np.ndarray) -> sp.spmatrix | None: ...
 
     def with_anchors(self, x: np.ndarray) -> Self: ...
 
@@ -301,6 +323,12 @@ class ParticleModel(Protocol):
 
     @property
     def mesh_options(self) -> MeshOptions: ...
+
+    @property
+    def material(self) -> Material | None:
+        """The continuum's material (a law and its constants); None for a model whose
+        elasticity is not a material law (the spring network)."""
+        ...
 
     def label(self) -> str:
         """The model in a few words, for titles (``springs, a = 0``)."""

@@ -197,7 +197,7 @@ def compress(exp: Experiment, pressure: float, x_inflated: np.ndarray) -> Compre
             def follow(term: ContactTerm, x: np.ndarray, reuse: bool) -> MinimizeResult:
                 return solve(term, x, reuse, 1.0, following=True)
 
-            coupled = exp.solve.method == "newton" and hasattr(plates, "lag_coupling")
+            coupled = exp.solve.method == "newton" and plates.lag_follows
             res, plates = exp.staggering.solve(solve, plates, start, step > 0, what,
                                                follow if coupled else None)  # fmt: skip
             state.x, state.contact = res.x, plates.committed(res.x)

@@ -51,7 +51,7 @@ class Inlet:
         r, n, rc = self.inlet_radius, self.channels, self.channel_radius
         if not (math.isfinite(r) and r >= 0):
             raise ValueError(f"inlet_radius = {r!r} mm: allowed a length >= 0 mm (0: none)")
-        inner = getattr(spec, "pillar_radius", None)
+        inner = spec.pillar_radius
         limit = (spec.radius - spec.thickness) / 2 if inner is None else inner / 2
         if r >= limit:
             what = "half the cavity radius (R - t)/2" if inner is None else "half the pillar Ra/2"
@@ -71,7 +71,7 @@ class Inlet:
                 "in type II particles has channels connecting the inlet tube to the outer "
                 "cavity\"); allowed 1 <= channels <= 12 with an inlet"
             )
-        cap = getattr(spec, "cap", spec.thickness)
+        cap = spec.cap
         half_cavity = spec.height / 2 - cap
         if n and not (0 < rc < half_cavity):
             raise ValueError(
@@ -85,9 +85,9 @@ class Inlet:
         channels through the pillar (their overlaps counted once, to first order)."""
         if self.inlet_radius == 0:
             return 0.0
-        cap = float(getattr(spec, "cap", spec.thickness))
+        cap = float(spec.cap)
         r = self.inlet_radius
-        inner = getattr(spec, "pillar_radius", None)
+        inner = spec.pillar_radius
         if inner is None:
             return math.pi * r * r * cap
         bore = math.pi * r * r * spec.height / 2
@@ -110,8 +110,8 @@ def particle_solid(model, spec: TypeI | TypeII, inlet: Inlet = Inlet()) -> int:
     tools = []
     if inlet.inlet_radius > 0:
         h = spec.height
-        cap = float(getattr(spec, "cap", spec.thickness))
-        pillar = getattr(spec, "pillar_radius", None)
+        cap = float(spec.cap)
+        pillar = spec.pillar_radius
         bottom = h / 2 - cap - 0.25 * cap if pillar is None else 0.0  # into the cavity
         top = h / 2 + 0.25 * cap
         tools.append((3, occ.addCylinder(0, 0, bottom, 0, 0, top - bottom, inlet.inlet_radius)))

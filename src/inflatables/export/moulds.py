@@ -118,8 +118,8 @@ def mould_parts(model, spec: TypeI | TypeII, options: MouldOptions = MouldOption
     shell, _ = occ.fuse(shell, pins)
     top = None
     if options.inlet_radius > 0:  # the top half's shell: a pin forms the inlet bore
-        cap = float(getattr(spec, "cap", spec.thickness))
-        low = H / 2 - cap if getattr(spec, "pillar_radius", None) is None else 0.0
+        cap = float(spec.cap)
+        low = H / 2 - cap if spec.pillar_radius is None else 0.0
         bore = occ.addCylinder(0, 0, low, 0, 0, H / 2 - low + w / 2, options.inlet_radius)
         top, _ = occ.fuse(occ.copy(shell), [(3, bore)])
     # -- mould A: the lid with the core
@@ -128,7 +128,7 @@ def mould_parts(model, spec: TypeI | TypeII, options: MouldOptions = MouldOption
     part, _ = occ.fuse(lid, core)
     holes = [(3, occ.addCylinder(x, y, -pin_h - c, 0, 0, pin_h + 2 * c, pin_r + c))
              for x, y in corners]  # fmt: skip
-    pillar = getattr(spec, "pillar_radius", None)
+    pillar = spec.pillar_radius
     t = spec.thickness
     if pillar is None:  # type I: pour into the side wall, vent opposite
         pour_at, room = R - t / 2, 0.45 * t

@@ -301,6 +301,8 @@ class TypeI(_Cylinder):
     fillet_aspect: float = 1.0
 
     kind = "I"
+    #: a type I particle has no pillar (the contract's ``pillar_radius``; type II's, mm)
+    pillar_radius = None
 
     def __post_init__(self) -> None:
         self._check_cylinder()

@@ -157,7 +157,7 @@ def material_band(result, uncertainty: Uncertainty, jobs: int | None = None) -> 
     """The band of ``result`` (a :class:`~inflatables.simulation.SimulationResult` of a
     continuum model) from ``uncertainty`` (see the module docstring)."""
     model = result.model
-    material = getattr(model, "material", None)
+    material = model.material
     if material is None:
         raise ValueError("uncertainty: only a continuum model's material carries one")
     curve0 = result.curves[0]
@@ -181,7 +181,7 @@ def with_material(case, material):
     """``case`` (a :class:`~inflatables.study.Case`) with ``material`` in its continuum
     model; a case of another model (the spring network) is returned as it is."""
     model = case.model
-    if getattr(model, "material", None) is None:
+    if model.material is None:
         return case
     return replace(case, model=replace(model, material=material))
 
@@ -191,7 +191,7 @@ def band_cases(case, runs_plan: Plan) -> list:
     protocol and solver with each run's constants (cached as any case; labelled
     ``LABEL [band i/n: NAME = VALUE]``). Empty for a case without a material."""
     model = case.model
-    material = getattr(model, "material", None)
+    material = model.material
     if material is None:
         return []
     names = material.definition.constant_names(len(material.constants))

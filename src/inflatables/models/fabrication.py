@@ -123,7 +123,7 @@ class Fabrication:
         if not self.active:
             return None
         scale = np.ones(cells.shape[0])
-        depth = self.inlet_depth if self.inlet_depth is not None else _cap(particle)
+        depth = self.inlet_depth if self.inlet_depth is not None else float(particle.cap)
         for start in range(0, cells.shape[0], CHUNK):
             points = _lattice_points(nodes, cells[start : start + CHUNK, :4])  # (m, L, 3)
             rho = np.hypot(points[..., 0], points[..., 1])
@@ -136,11 +136,6 @@ class Fabrication:
                 inside = (rho < self.inlet_radius) & (z > particle.height / 2 - depth)
                 part += (self.inlet_modulus_ratio - 1.0) * inside.mean(axis=1)
         return scale
-
-
-def _cap(particle: ParticleSpec) -> float:
-    cap = getattr(particle, "cap", None)
-    return float(cap) if cap is not None else float(particle.thickness)
 
 
 def _lattice_points(nodes: np.ndarray, corners: np.ndarray) -> np.ndarray:

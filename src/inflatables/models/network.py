@@ -64,6 +64,9 @@ class SpringModel:
     construction: str = "per-tet"
     contact: ContactSpec = RoughContact()
 
+    #: the network has springs, not a material law (the contract's ``material``)
+    material = None
+
     name = "springs"
     default_solver = "quasi-newton"
     default_force_tol = 1e-12  # x u_l / <l0>, the paper's criterion

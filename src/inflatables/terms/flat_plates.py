@@ -52,6 +52,8 @@ class FlatPlates:
 
     #: Smooth in the closure: a closure step may start from a linear predictor.
     smooth = True
+    #: The lagged normal pressure may follow the Newton iterate (:meth:`lag_coupling`).
+    lag_follows = True
 
     @property
     def lagged(self) -> bool:

@@ -63,6 +63,12 @@ class RoughPlates:
     lagged = False
     #: The corrugated lattice is not smooth: a predictor can pick a neighbouring minimum.
     smooth = False
+    #: No lag to follow.
+    lag_follows = False
+
+    def lag_coupling(self, x: np.ndarray) -> None:
+        """Nothing: the lattice has no lagged state."""
+        return None
 
     def moved(self, left: float | None, right: float) -> RoughPlates:
         """The same plates at new x positions (``left`` ignored when mirrored)."""
