@@ -147,6 +147,11 @@ def test_the_old_module_paths_import_with_a_warning(old, name, new):
     """``inflatables.protocol`` held run_curve and Compressions: both are found where they
     went (the alias reads every module the old one was split into)."""
     sys.modules.pop(old, None)
+    parent = old.rsplit(".", 1)[0]
+    if parent != "inflatables":  # an old package: imported first, its own warning apart
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", DeprecationWarning)
+            importlib.import_module(parent)
     with pytest.warns(DeprecationWarning, match=f"{old} moved to"):
         module = importlib.import_module(old)
     assert getattr(module, name) is getattr(importlib.import_module(new), name)

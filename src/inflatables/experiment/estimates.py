@@ -1,7 +1,7 @@
 """How big a run will be, before it starts: nodes, DOFs, memory, equilibria and time.
 
 The estimates are fits to measured runs (2 cores, this package's solvers; see
-``tests/test_estimates.py`` for the check against real meshes):
+``tests/experiment/test_estimates.py`` for the check against real meshes):
 
 - nodes ~ 0.85 V / h^3 + 1.46 (V / t) / h^2 for a solid of volume V (mm^3), wall t and
   mesh size h (the second term: the walls' surfaces); a 10-node eighth model has about
