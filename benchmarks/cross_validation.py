@@ -2,7 +2,7 @@
 the other three.
 
 For each r/t in 0, 0.5, 1, 2: fit the named parameters (default the Yeoh C10, C20) to that
-particle's measured k(p) (:func:`inflatables.inverse.calibrate`, 2 mm mesh, the
+particle's measured k(p) (:func:`inflatables.identify.inverse.calibrate`, 2 mm mesh, the
 experiments' 2 mm closure, friction 0.15), then run the other three particles with the
 fitted parameters (geometry parameters, such as cap_thickness, are taken as a property of
 the fabrication, the same for every particle). Prints, per fitted-on and predicted r/t,

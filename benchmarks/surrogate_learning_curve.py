@@ -9,7 +9,7 @@ for k/k0 and R/R0 at the sweep's pressures, and the fraction of held-out designs
     .venv/bin/python benchmarks/surrogate_learning_curve.py [--particle I II] [--atlas DIR]
         [--recipe 1 2]
 
-``--recipe``: the surrogate recipes to compare (:mod:`inflatables.surrogate`; default the
+``--recipe``: the surrogate recipes to compare (:mod:`inflatables.design.surrogate`; default the
 current one). ``--heldout DIR [DIR ...]``: score each surrogate on the designs of held-out
 sweeps (``atlases/heldout``; ``benchmarks/heldout_error.py``) instead of by 5-fold CV, a
 fair comparison when the atlas's later designs are adaptive ones; ``--sizes`` gives the

@@ -50,12 +50,10 @@ def main() -> None:
         finest = by[lab, meshes[-1] * TYPE_II_LABELS[lab][4]]
         for h in meshes:
             r = by[lab, h * TYPE_II_LABELS[lab][4]]
-            if "failed" in r or "failed" in finest:
-                print(
-                    f"{lab} h = {h:g} mm: no result ({r.get('failed', finest.get('failed'))[:200]})"
-                )
+            if not (r.ok and finest.ok):
+                print(f"{lab} h = {h:g} mm: no result ({(r.failed or finest.failed)[:200]})")
                 continue
-            t, f = r["table"], finest["table"]
+            t, f = r.table, finest.table
             n = min(len(t["k_over_k0"]), len(f["k_over_k0"]))
             ratio = ", ".join(f"{v:.4f}" for v in t["k_over_k0"])
             d_k0 = t["k_N_per_mm"][0] / f["k_N_per_mm"][0] - 1

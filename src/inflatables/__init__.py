@@ -2,7 +2,7 @@
 
 Units inside the package: N, mm, MPa (energies in N*mm, stiffness in N/mm). The package
 is one folder per workflow over a small core (docs/architecture.md); the names here are
-its public API. The module paths of 0.6 (``inflatables.protocol``, ...) still import,
+its public API. The module paths of 0.6 (``inflatables.experiment.protocol``, ...) still import,
 with a DeprecationWarning, until 0.8 (:mod:`inflatables.moved`).
 """
 

@@ -10,7 +10,7 @@ captured half-updated, so that a worker's numbers would depend on timing.
 
 Every pool of the package therefore hands out either a task whose contents nothing else
 references (a curve's sweeps: index, pressure and a private copy of the inflated state,
-with the experiment inherited once by the forked workers, :mod:`inflatables.protocol`),
+with the experiment inherited once by the forked workers, :mod:`inflatables.experiment.protocol`),
 or a task pickled here, in the handing-out thread, at submission (:func:`freeze`), which
 the worker unpickles and runs (:func:`run_frozen`). Later changes of the objects the task
 was made from cannot reach the worker.

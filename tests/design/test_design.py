@@ -24,6 +24,7 @@ from inflatables.design.space import DesignSpace
 from inflatables.design.surrogate import Surrogate
 from inflatables.design.targets import DesignError, parse_target
 from inflatables.design.verify import design, with_design
+from inflatables.studies.result import CaseResult
 from inflatables.units import psi_to_kpa
 
 PSI = float(psi_to_kpa(1.0))
@@ -171,7 +172,7 @@ def test_a_verified_design_joins_the_training_data():
     table = {"pressure_kPa": [0.0, 0.25 * PSI, 0.5 * PSI, 0.75 * PSI, PSI],
              "k_N_per_mm": [0.2, 0.21, 0.22, 0.23, 0.24],
              "radius_mm": [10.0, 10.1, 10.2, 10.3, 10.4]}  # fmt: skip
-    result = {"inputs": {"particle": {"thickness_mm": 2.0}}, "table": table}
+    result = CaseResult(inputs={"particle": {"thickness_mm": 2.0}}, table=table)
     more = with_design(s, {"r_over_t": 1.0, "R_over_t": 5.0, "H_over_t": 5.0}, result)
     assert len(more.x) == len(s.x) + 1
     assert more.values["k0_over_t"][-1] == pytest.approx(0.1)

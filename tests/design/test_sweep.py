@@ -77,7 +77,7 @@ def test_a_tiny_sweep_on_a_local_cluster_equals_local_processes(tmp_path, capsys
     assert all(float(r["k_N_per_mm"]) > 0 for r in atlas)
     # the same sweep on local processes, computed afresh: the same numbers, bit for bit
     points, results = run_sweep(_tiny_sweep(), tmp_path / "local.cache", workers=2, local=True)
-    assert [r["table"] for r in results] == [
+    assert [r.table for r in results] == [
         json.loads((tmp_path / "atlas.cache" / f"{c.key()}.json").read_text())["table"]
         for c in _tiny_sweep().cases() if c is not None]  # fmt: skip
     local = atlas_rows(points, results)
@@ -92,7 +92,7 @@ def test_a_tiny_sweep_on_a_local_cluster_equals_local_processes(tmp_path, capsys
         raise AssertionError("a cluster was started with nothing to compute")
 
     with pytest.MonkeyPatch.context() as m:
-        m.setattr(inflatables.sweep, "dask_client", no_cluster)
+        m.setattr(inflatables.design.sweep, "dask_client", no_cluster)
         assert main(again) == 0
     assert "0 computed, 2 from the cache" in capsys.readouterr().out
     assert main(["sweep", "--particle", "III", "--out", str(tmp_path / "x")]) == 2

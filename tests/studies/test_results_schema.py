@@ -54,7 +54,7 @@ def test_recorded_results_belong_to_the_current_schema(tmp_path):
     )
     results = run_study(list(REFERENCE_CASES.values()), tmp_path / "cache", jobs=1)
     for name, result in zip(REFERENCE_CASES, results, strict=True):
-        k = result["table"]["k_N_per_mm"]
+        k = result.table["k_N_per_mm"]
         assert np.allclose(k, RECORDED[study.RESULTS_SCHEMA][name], rtol=1e-9, atol=0), (
             f"{name}: k = {k} N/mm moved from the values recorded for results schema "
             f"{study.RESULTS_SCHEMA}: bump RESULTS_SCHEMA (CONTRIBUTING.md)"
@@ -71,6 +71,6 @@ def test_a_case_under_another_schema_is_recomputed_not_served(tmp_path, monkeypa
     assert not (cache / f"{case.key()}.json").exists()
     assert in_cache([case], cache) == [False]
     second = run_study([case], cache)[0]
-    assert second["inputs"]["results_schema"] == first["inputs"]["results_schema"] + 1
+    assert second.inputs["results_schema"] == first.inputs["results_schema"] + 1
     assert len(list(cache.glob("*.json"))) == 2 and old.stat().st_mtime_ns == stamp
-    assert second["table"]["k_N_per_mm"] == pytest.approx(first["table"]["k_N_per_mm"])
+    assert second.table["k_N_per_mm"] == pytest.approx(first.table["k_N_per_mm"])

@@ -49,7 +49,7 @@ def test_killed_study_resumes_without_recomputing(tmp_path):
     cache = tmp_path / "cache"
     script = (
         f"import sys; sys.path.insert(0, {str(HERE)!r}); import test_study; "
-        "from inflatables.study import run_study; "
+        "from inflatables.studies.runner import run_study; "
         "run_study(test_study.small_cases(), sys.argv[1], jobs=1)"
     )
     proc = subprocess.Popen([sys.executable, "-c", script, str(cache)])
@@ -70,15 +70,15 @@ def test_killed_study_resumes_without_recomputing(tmp_path):
     with ProcessPoolExecutor(2) as pool:  # any concurrent.futures executor (gmsh: processes)
         fresh = run_study(small_cases(), tmp_path / "fresh", executor=pool)
     for a, b in zip(resumed, fresh, strict=True):
-        assert a["inputs"] == b["inputs"]
-        assert np.allclose(a["table"]["k_N_per_mm"], b["table"]["k_N_per_mm"], rtol=1e-9)
-        assert np.allclose(np.concatenate(a["forces"]), np.concatenate(b["forces"]), rtol=1e-9)
+        assert a.inputs == b.inputs
+        assert np.allclose(a.stiffness, b.stiffness, rtol=1e-9)
+        assert np.allclose(np.concatenate(a.forces), np.concatenate(b.forces), rtol=1e-9)
     start = time.perf_counter()
     with pytest.MonkeyPatch.context() as patch:  # a finished study computes nothing
         patch.setattr("inflatables.studies.runner.run_case", _must_not_run)
         again = run_study(small_cases(), cache, jobs=2)
     assert time.perf_counter() - start < 5.0  # read back at once (0.1 s idle, 5 s: loaded)
-    assert [r["label"] for r in again] == [c.label for c in small_cases()]
+    assert [r.label for r in again] == [c.label for c in small_cases()]
     stored = json.loads((cache / f"{small_cases()[0].key()}.json").read_text())
     assert stored["inputs"]["version"] and stored["wall_time_s"] > 0
 
@@ -191,7 +191,7 @@ def test_retry_failed_recomputes_only_the_cached_failures(tmp_path):
                solver=SolverOptions(max_iterations=1), label="starved")  # fmt: skip
     cache = tmp_path / "cache"
     first = run_study([good, bad], cache)
-    assert "failed" not in first[0] and "failed" in first[1]
+    assert first[0].failed is None and first[1].failed is not None
     paths = [cache / f"{c.key()}.json" for c in (good, bad)]
     mtimes = [p.stat().st_mtime_ns for p in paths]
     assert in_cache([good, bad], cache) == [True, True]
@@ -200,7 +200,7 @@ def test_retry_failed_recomputes_only_the_cached_failures(tmp_path):
     assert [p.stat().st_mtime_ns for p in paths] == mtimes
     again = run_study([good, bad], cache, retry_failed=True)
     assert paths[0].stat().st_mtime_ns == mtimes[0] and paths[1].stat().st_mtime_ns > mtimes[1]
-    assert again[0] == first[0] and "failed" in again[1]
+    assert again[0] == first[0] and again[1].failed is not None
 
 
 @pytest.mark.slow
@@ -295,7 +295,7 @@ def test_an_executor_gets_the_longest_cases_first(tmp_path):
     with _RecordingPool(2) as pool:
         results = run_study(cases, tmp_path / "cache", executor=pool)
     assert pool.submitted == ["h=2.0", "h=2.5", "h=3.0"]
-    assert [r["label"] for r in results] == ["h=3.0", "h=2.0", "h=2.5"]
+    assert [r.label for r in results] == ["h=3.0", "h=2.0", "h=2.5"]
 
 
 def test_jobs_auto_is_one_worker_per_core_up_to_one_per_case(monkeypatch):

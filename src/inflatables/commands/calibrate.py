@@ -2,7 +2,7 @@
 
 The continuum model is run by the experiments' protocol at the measured pressures and its
 k(p) fitted to the measured k by least squares on k itself, weighted by the measured
-standard deviation (:mod:`inflatables.inverse`). --fit names the parameters: the law's
+standard deviation (:mod:`inflatables.identify.inverse`). --fit names the parameters: the law's
 constants (C10, C20, ... ; moduli in kPa on output) and the particle's geometry fields
 (cap_thickness, thickness, cavity_fillet_radius; mm). --experiments takes one of the
 authors' type I files (k_vs_P_*.txt: pressure in psi, k and its std in N/mm) or an
@@ -227,7 +227,7 @@ def run(args: argparse.Namespace) -> int:
 
 def _estimate(args: argparse.Namespace, particle, pressures: int, parameters: int) -> str:
     """What the fit will cost, said before it starts: a forward run's time (the estimate
-    of :mod:`inflatables.estimates`) times the runs of a typical fit, 3 to 6 trust-region
+    of :mod:`inflatables.experiment.estimates`) times the runs of a typical fit, 3 to 6 trust-region
     iterations of one run plus one per parameter (the Jacobian's columns), ``--jobs`` at
     a time; at most ``--max-runs``."""
     from ..experiment.estimates import duration, estimate

@@ -151,7 +151,7 @@ def candidate_rows(problem: Problem, candidates) -> dict:
             str(all(t.met(c.verified[t.key]) for t in problem.targets)).lower())  # fmt: skip
         rows["log_probability"].append(c.log_probability)
         rows["round"].append(c.round)
-        wall = (c.verification or {}).get("wall_time_s")
+        wall = None if c.verification is None else c.verification.wall_time_s
         rows["verification_s"].append("" if wall is None else wall)
     return rows
 

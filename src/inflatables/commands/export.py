@@ -6,7 +6,7 @@ sheet; ``inp`` the continuum case as CalculiX and ABAQUS input decks with our ow
 answers beside them. ``cad`` writes the particle the options describe (the same spec
 ``simulate`` meshes) as DIR/particle.step (the exact OpenCASCADE solid, mm, editable in
 CAD) and DIR/particle.stl (its triangulated surface, mm), with the inlet bore and, for
-type II, the pillar channels as options (:mod:`inflatables.cad`); it checks the STEP
+type II, the pillar channels as options (:mod:`inflatables.export.cad`); it checks the STEP
 solid's volume against the spec's analytic one and the STL for watertightness and
 enclosed volume, and writes DIR/cad.csv (the checks), DIR/render.png (an outside view
 and the section y = 0) and DIR/inputs.json.
@@ -117,7 +117,7 @@ def add_args(p: argparse.ArgumentParser) -> None:
 
 
 MOULDS_USAGE = "%(prog)s [particle options as simulate] --out DIR  (see --help)"
-MOULDS_DOC = """Printable moulds (inflatables.moulds): mould A (a shell with the half's
+MOULDS_DOC = """Printable moulds (inflatables.export.moulds): mould A (a shell with the half's
 outer shape and registration pins; a lid carrying the core, with pin holes, a pour
 opening and a vent) casts both halves; mould B (a sleeve split in two, and its base)
 holds the two cast halves aligned while the seam cures. Each part as DIR/mould_*.stl and

@@ -2,7 +2,7 @@
 
 ``fit`` fits a law (neo-hookean, mooney-rivlin, yeoh, ogden) to homogeneous test data
 (uniaxial, planar / pure shear, equibiaxial: nominal stress vs stretch, CSV with the
-stress unit in its header; :mod:`inflatables.material_fit`), reports the constants with
+stress unit in its header; :mod:`inflatables.materials.fit`), reports the constants with
 their standard errors, the fit per load case and the law's stability (positive tangent
 in all three load cases up to --max-stretch, as ABAQUS' "evaluate"), and writes
 DIR/material.json (a material file ``simulate --material DIR/material.json`` takes),

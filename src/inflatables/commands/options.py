@@ -138,7 +138,7 @@ def add_particle_args(p: argparse.ArgumentParser) -> None:
 
 
 def add_fabrication_args(p: argparse.ArgumentParser) -> None:
-    """The fabrication features of the continuum model (inflatables.fabrication)."""
+    """The fabrication features of the continuum model (inflatables.models.fabrication)."""
     g = p.add_argument_group("fabrication (continuum model; all off by default)")
     g.add_argument("--seam-width-mm", type=number("mm", low=0.0), default=None, metavar="MM",
                    help="the glued joint of the two moulded halves: the band |z| < W/2 "

@@ -22,6 +22,7 @@ from ..measured.authors import DataError
 from ..output.files import write_table
 from ..output.folder import OutputError, OutputWriteError, check_cache_folder, reserve, write_marker
 from ..studies.registry import STUDIES, Study, StudyRun
+from ..studies.result import CaseResult
 from ..version import __version__
 from . import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK
 
@@ -120,7 +121,7 @@ def run_named(study: Study, args: argparse.Namespace, prog: str) -> int:
             print(f"{prog}: error: {exc}; finished cases are cached in {cache}",
                   file=sys.stderr)  # fmt: skip
             return EXIT_FAILED
-        failed = [r for r in results if "failed" in r]
+        failed = [r for r in results if r.failed is not None]
         found = _bands(cases, results, bands)
         report = None
 
@@ -152,7 +153,7 @@ def run_named(study: Study, args: argparse.Namespace, prog: str) -> int:
         print(f"{prog}: {len(failed)} of {len(every)} cases gave no result (listed in "
               "failed.csv and the report):", file=sys.stderr)  # fmt: skip
         for r in failed:
-            print(f"  {r['label']}: {r['failed'][:300]}", file=sys.stderr)
+            print(f"  {r.label}: {(r.failed or '')[:300]}", file=sys.stderr)
         return EXIT_FAILED
     return EXIT_OK
 
@@ -231,7 +232,7 @@ def _with_material(cases, args) -> tuple[list, dict]:
     return cases, bands
 
 
-def _bands(cases, results: list[dict], bands: dict) -> dict:
+def _bands(cases, results: list[CaseResult], bands: dict) -> dict:
     """label -> Band of every case whose run and band runs all have a result."""
     from ..identify.propagation import band_of_results
 
@@ -240,9 +241,9 @@ def _bands(cases, results: list[dict], bands: dict) -> dict:
     for i, (runs_plan, extra) in bands.items():
         runs = results[start : start + len(extra)]
         start += len(extra)
-        if "failed" in results[i] or any("failed" in r for r in runs):
+        if results[i].failed is not None or any(r.failed is not None for r in runs):
             continue  # listed in failed.csv
-        out[results[i]["label"]] = band_of_results(runs_plan, results[i], runs)
+        out[results[i].label] = band_of_results(runs_plan, results[i], runs)
     return out
 
 
@@ -274,8 +275,8 @@ def _write_common(tmp: Path, study: Study, args, run: StudyRun, report, cache: P
 
     cases_table = case_rows(run.cases, run.results, run.cached)
     write_table(tmp / "cases.csv", cases_table)
-    failed = [r for r in run.results if "failed" in r]
-    failures = {"case": [r["label"] for r in failed], "error": [r["failed"] for r in failed]}
+    failed = [r for r in run.results if r.failed is not None]
+    failures = {"case": [r.label for r in failed], "error": [r.failed for r in failed]}
     write_table(tmp / "failed.csv", failures)
     wall = time.perf_counter() - start
     provenance = {
@@ -314,8 +315,8 @@ def _write_common(tmp: Path, study: Study, args, run: StudyRun, report, cache: P
         "quick": args.quick, "trials": args.trials, "experiments": args.experiments,
         "material": getattr(args, "material", None),
         "uncertainty": bool(getattr(args, "uncertainty", False)),
-        "cache": str(cache), "cases": [r["inputs"] for r in run.results],
-        "case_wall_time_s": [r["wall_time_s"] for r in run.results], "cached": run.cached,
+        "cache": str(cache), "cases": [r.inputs for r in run.results],
+        "case_wall_time_s": [r.wall_time_s for r in run.results], "cached": run.cached,
         "wall_time_s": wall,
     })  # fmt: skip
 

@@ -7,7 +7,7 @@ with ``dask scheduler`` and ``dask worker ADDRESS --nthreads 1`` on each machine
 package installed on every worker). Each design is cached (default: DIR.cache), so a
 killed sweep resumes, and ``--n`` larger with the same ``--seed`` extends it.
 ``--adaptive M`` then adds M designs, a batch at a time, where the surrogate of the
-results so far is least sure against the atlas's aims (:mod:`inflatables.adaptive`); the
+results so far is least sure against the atlas's aims (:mod:`inflatables.design.adaptive`); the
 picks depend only on the results, so a rerun of the same command takes them from the
 cache and resumes. Writes
 DIR/atlas.csv (one row per design and pressure: k in N/mm, k0/t in N/mm^2, k/k0, R in
@@ -81,7 +81,8 @@ def add_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--adaptive", type=number(low=0, integer=True, what="adaptive designs"),
                    default=0, metavar="M",
                    help="after the sample, M more designs where the surrogate is least sure "
-                   "against the atlas's aims (inflatables.adaptive), in batches")  # fmt: skip
+                   "against the atlas's aims (inflatables.design.adaptive), in "
+                   "batches")  # fmt: skip
     p.add_argument("--batch", type=number(low=1, integer=True, what="the batch"), default=16,
                    help="adaptive designs picked per round, before the surrogate is refitted "
                    "(default 16)")  # fmt: skip
@@ -114,10 +115,10 @@ def _fitted(sweep: DesignSweep, points, results, cache: Path):
     resumed sweep re-derives its rounds without optimising again)."""
     from ..design.surrogate import Surrogate, design_quantities
 
-    atlas, outcomes = atlas_rows(points, results), outcome_rows(points, results)
+    outcomes = outcome_rows(points, results)
     if sum(o in ("ok", "limit") for o in outcomes["outcome"]) < 3:
         raise ValueError("fewer than 3 designs have results: too few to fit a surrogate")
-    data = design_quantities(atlas, outcomes, sweep.space.names)
+    data = design_quantities(points, results, sweep.space.names)
     return Surrogate(sweep.space.bounds, data["x"], data["values"]).fit_cached(cache / FITS)
 
 
@@ -147,7 +148,7 @@ def _extend(
     sweep: DesignSweep, points, results, pool, m: int, cache: Path
 ) -> tuple[DesignSweep, dict]:
     """The sweep with ``m`` more designs from ``pool`` (ratios, (c, d)) where the
-    surrogate of its results so far is least sure (:func:`inflatables.adaptive.select`),
+    surrogate of its results so far is least sure (:func:`inflatables.design.adaptive.select`),
     and what was picked. A pool point already in the sweep is not picked again."""
     surrogate = _fitted(sweep, points, results, cache)
     taken = {tuple(r) for r in sweep.extra}
@@ -159,7 +160,7 @@ def _extend(
 
 def _check_meshes(args: argparse.Namespace, sweep: DesignSweep, cases) -> None:
     """Refuse a mesh size no design can be meshed at; warn for one some designs cannot
-    (those end ``failed``, with the reason, :func:`inflatables.study.run_case`)."""
+    (those end ``failed``, with the reason, :func:`inflatables.studies.runner.run_case`)."""
     problems = [(c, c.mesh_problem()) for c in cases]
     refused = [(c, why) for c, why in problems if why is not None]
     if not refused:
@@ -283,7 +284,7 @@ def run(args: argparse.Namespace) -> int:
         if sum(o in ("ok", "limit") for o in outcomes["outcome"]) >= 3:
             from ..design.surrogate import Surrogate, design_quantities
 
-            data = design_quantities(atlas, outcomes, sweep.space.names)
+            data = design_quantities(points, results, sweep.space.names)
             surrogate = Surrogate(sweep.space.bounds, data["x"], data["values"], info)
             errors = surrogate.fit_cached(cache / FITS, folds=5).errors
 

@@ -78,7 +78,7 @@ class EnergyTerm(Protocol):
       for use as a preconditioner.
 
     Terms are built by factories that close over the static data (topology, rest
-    lengths, parameters); only x moves. Terms sum (:class:`~inflatables.energy.Total`),
+    lengths, parameters); only x moves. Terms sum (:class:`~inflatables.core.energy.Total`),
     and a solver minimises whatever sum it is given.
     """
 
@@ -215,7 +215,7 @@ class ContactSpec(Protocol):
 class MeshOptions(NamedTuple):
     """The mesh a model needs: element order (1: 4-node, 2: 10-node tetrahedra) and the
     part of the particle simulated (``"full"`` or ``"eighth"``), in the order
-    :func:`~inflatables.meshing.mesh_particle` takes them (``*model.mesh_options``)."""
+    :func:`~inflatables.geometry.meshing.mesh_particle` takes them (``*model.mesh_options``)."""
 
     order: int = 1
     symmetry: str = "full"
@@ -309,7 +309,7 @@ class ParticleModel(Protocol):
     name : short name (``springs``, ``yeoh``, ...).
     default_solver, default_force_tol : what :class:`~inflatables.solvers.SolverOptions`
         falls back to (the tolerance in units of the built model's ``force_scale``).
-    mesh_options : the mesh :func:`~inflatables.meshing.mesh_particle` must make.
+    mesh_options : the mesh :func:`~inflatables.geometry.meshing.mesh_particle` must make.
     """
 
     @property

@@ -1,6 +1,6 @@
 """Inverse design on the atlas: from targets on k(p) and R(p) to the particle to build.
 
-The atlas (:mod:`inflatables.sweep`, :mod:`inflatables.surrogate`) holds one Gaussian
+The atlas (:mod:`inflatables.design.sweep`, :mod:`inflatables.design.surrogate`) holds one Gaussian
 process per dimensionless quantity of a particle type, fitted at the reference wall
 t_ref = 2 mm compressed by the experiments' protocol (2 mm of closure in 0.35 mm steps).
 That protocol scaled with the wall (closure t, steps 0.175 t: :func:`scaled_protocol`)
@@ -37,6 +37,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..moved import renamed
+from ..studies.result import CaseResult
 from .space import RATIOS, DesignSpace, GeometryError
 from .surrogate import Surrogate
 from .targets import DesignError, DesignTarget, merge_targets
@@ -118,7 +119,7 @@ class Candidate:
     predicted_std: dict[str, float]
     log_probability: float
     verified: dict[str, float] = field(default_factory=dict)
-    verification: dict | None = None  # the full model's result (a study case's)
+    verification: CaseResult | None = None  # the full model's result (a study case's)
     round: int = 1
 
     def lengths(self) -> dict[str, float]:

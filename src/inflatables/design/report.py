@@ -23,7 +23,7 @@ def _curves(problem: Problem, result: DesignResult) -> list[dict]:
         curve: dict = {"label": f"{'verified' if c.verified else 'candidate'} {i}: t = "
                                 f"{c.thickness:.3g} mm, R = {c.lengths()['R_mm']:.3g} mm",
                        "p": p}  # fmt: skip
-        table = (c.verification or {}).get("table")
+        verified = c.verification if c.verification is not None and c.verification.ok else None
         for q in ("k_over_k0", "R_over_R0"):
             mean, std = [1.0], [0.0]
             for at in problem.pressures:
@@ -31,10 +31,8 @@ def _curves(problem: Problem, result: DesignResult) -> list[dict]:
                 mean.append(float(m[0]))
                 std.append(float(s[0]))
             curve[q] = {"mean": np.array(mean), "std": np.array(std)}
-            if table:
-                tp = np.asarray(table["pressure_kPa"], dtype=float)
-                k = np.asarray(table["k_N_per_mm"], dtype=float)
-                r = np.asarray(table["radius_mm"], dtype=float)
+            if verified is not None:
+                tp, k, r = verified.pressures_kpa, verified.stiffness, verified.radius
                 v = k / k[0] if q == "k_over_k0" else r / r[0]
                 curve[q]["verified"] = np.array([
                     v[np.isclose(tp, at)][0] if np.isclose(tp, at).any() else np.nan

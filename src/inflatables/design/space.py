@@ -125,7 +125,7 @@ class DesignSpace:
 
     def candidates(self, n: int = 1024, seed: int = 1) -> np.ndarray:
         """``n`` Sobol points of the box (ratios, (m, d)), the feasible ones only: the pool
-        adaptive sampling picks from (:mod:`inflatables.adaptive`)."""
+        adaptive sampling picks from (:mod:`inflatables.design.adaptive`)."""
         rows = self.scaled(self.unit_sample(n, seed, "sobol"))
         keep = [self.point(0, self.ratios(r)).particle is not None for r in rows]
         return rows[np.asarray(keep, dtype=bool)]

@@ -1,7 +1,6 @@
 """The design atlas's surrogate: one Gaussian-process regression per quantity of a sweep.
 
-The quantities of each design (from :func:`~inflatables.sweep.atlas_rows` and
-:func:`~inflatables.sweep.outcome_rows`):
+The quantities of each design (:func:`design_row`, from its full-model result):
 
 - ``k0_over_t``: k0 / t (N/mm^2), regressed on its logarithm (it spans decades and is
   positive), so its standard deviation is relative;
@@ -45,6 +44,7 @@ import hashlib
 import json
 import math
 import warnings
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -53,6 +53,7 @@ from sklearn.exceptions import ConvergenceWarning
 
 from .. import interrupts
 from ..output.folder import write_atomically
+from ..studies.result import CaseResult
 from ..version import __version__
 
 #: The surrogate recipe new fits use (module doc); format-1 files were fitted with 1.
@@ -90,28 +91,37 @@ def _regressor(dim: int, theta: np.ndarray | None = None, seed: int = 0):
     )  # fmt: skip
 
 
-def design_quantities(atlas: dict, outcomes: dict, names: tuple[str, ...]) -> dict:
-    """Per design with a result: its ratios (n, d) and each quantity's values (NaN where
-    the design does not hold that pressure)."""
-    designs = [d for d, o in zip(outcomes["design"], outcomes["outcome"], strict=True)
-               if o in ("ok", "limit")]  # fmt: skip
-    index = {d: i for i, d in enumerate(designs)}
-    pressures = sorted(set(float(p) for p in atlas["pressure_kPa"]))
-    x = np.full((len(designs), len(names)), np.nan)
-    values = {"k0_over_t": np.full(len(designs), np.nan), "p_max": np.full(len(designs), 0.0)}
-    for p in pressures[1:]:
-        values[f"k_over_k0@{p:g}"] = np.full(len(designs), np.nan)
-        values[f"R_over_R0@{p:g}"] = np.full(len(designs), np.nan)
-    for row in range(len(atlas["design"])):
-        i = index[atlas["design"][row]]
-        x[i] = [atlas[n][row] for n in names]
-        p = float(atlas["pressure_kPa"][row])
-        values["k0_over_t"][i] = atlas["k0_over_t_N_per_mm2"][row]
-        values["p_max"][i] = max(values["p_max"][i], p)
-        if p > 0:
-            values[f"k_over_k0@{p:g}"][i] = atlas["k_over_k0"][row]
-            values[f"R_over_R0@{p:g}"][i] = atlas["R_over_R0"][row]
-    return {"designs": designs, "x": x, "values": values}
+def design_row(result: CaseResult) -> dict[str, float]:
+    """The atlas's quantities of one design from its full-model result (module doc):
+    ``k0_over_t`` (N/mm^2), ``p_max`` (kPa), and ``k_over_k0@P``, ``R_over_R0@P`` at each
+    pressure P > 0 it holds (P formatted ``{P:g}``, as the atlas's keys). The one place
+    the row is built: the sweep's surrogate (:func:`design_quantities`) and a design's
+    verification joining it (:func:`~inflatables.design.verify.with_design`)."""
+    p, k, radius = result.pressures_kpa, result.stiffness, result.radius
+    row = {"k0_over_t": float(k[0] / result.thickness), "p_max": max(0.0, float(p.max()))}
+    for i in range(1, len(p)):
+        row[f"k_over_k0@{float(p[i]):g}"] = float(k[i] / k[0])
+        row[f"R_over_R0@{float(p[i]):g}"] = float(radius[i] / radius[0])
+    return row
+
+
+def design_quantities(points, results: Sequence[CaseResult | None],
+                      names: tuple[str, ...]) -> dict:  # fmt: skip
+    """Per design with a result (``ok`` or ``limit``): its ratios (n, d) and each
+    quantity's values (NaN where the design does not hold that pressure), from
+    :func:`design_row`; ``points`` are the sweep's design points."""
+    held = [(p, r) for p, r in zip(points, results, strict=True)
+            if r is not None and r.outcome in ("ok", "limit")]  # fmt: skip
+    pressures = sorted({float(v) for _, r in held for v in r.pressures_kpa})
+    keys = ["k0_over_t", "p_max"] + [f"{base}@{v:g}" for v in pressures[1:]
+                                     for base in ("k_over_k0", "R_over_R0")]  # fmt: skip
+    x = np.array([[p.ratios[n] for n in names] for p, _ in held], dtype=float).reshape(
+        len(held), len(names))
+    values = {q: np.full(len(held), np.nan) for q in keys}
+    for i, (_, r) in enumerate(held):
+        for q, v in design_row(r).items():
+            values[q][i] = v
+    return {"designs": [p.index for p, _ in held], "x": x, "values": values}
 
 
 @dataclass

@@ -1,8 +1,9 @@
 """Design sweeps: a space-filling sample of a design space, run as a study on Dask.
 
-A sweep is a study (:mod:`inflatables.study`): one :class:`~inflatables.study.Case` per
-feasible design point, each cached under its key, so a killed sweep resumes and a longer
-sample (``n`` larger, same seed) computes only the new points. It runs on
+A sweep is a study (:mod:`inflatables.studies.runner`): one
+:class:`~inflatables.studies.runner.Case` per feasible design point, each cached under
+its key, so a killed sweep resumes and a longer sample (``n`` larger, same seed)
+computes only the new points. It runs on
 ``dask.distributed``: by default a :class:`distributed.LocalCluster` of one single-threaded
 worker process per core of this machine, or, given a scheduler address, the cluster
 behind it with no other change (the cases and results are plain picklable data, and the
@@ -34,6 +35,7 @@ import numpy as np
 
 from ..core.contracts import ParticleModel
 from ..moved import renamed
+from ..studies.result import CaseResult
 from ..studies.runner import Case, cached_results, in_cache, run_case, run_study
 from ..units import psi_to_kpa
 from .space import DesignPoint, DesignSpace
@@ -81,7 +83,7 @@ class DesignSweep:
 
 
 def run_single_threaded(case: Case) -> dict:
-    """:func:`~inflatables.study.run_case` on a worker that shares the machine with
+    """:func:`~inflatables.studies.runner.run_case` on a worker that shares the machine with
     others: the kernels' and BLAS's threads limited to one (the workers already use the
     cores, :mod:`inflatables.threads`)."""
     from ..threads import single_threaded
@@ -125,7 +127,7 @@ def run_sweep(
     local: bool = False,
     task: Callable[[Case], dict] = run_single_threaded,
     cached_only: bool = False,
-) -> tuple[list[DesignPoint], list[dict | None]]:
+) -> tuple[list[DesignPoint], list[CaseResult | None]]:
     """The sweep's design points and their results (None for infeasible points), from
     ``cache`` where present, the rest computed on Dask (``local``: on a local process
     pool instead, for comparisons; the results are the same; ``cached_only``: not
@@ -135,10 +137,10 @@ def run_sweep(
     cases = sweep.cases(points)
     feasible = [c for c in cases if c is not None]
     if not feasible:
-        results: list[dict] = []
+        results: list[CaseResult] = []
     elif cached_only:
-        pending = {"pending": "not computed yet: not in the cache"}
-        results = [r if r is not None else dict(pending)
+        pending = CaseResult(pending="not computed yet: not in the cache")
+        results = [r if r is not None else pending
                    for r in cached_results(feasible, cache)]  # fmt: skip
     elif all(in_cache(feasible, cache)):  # nothing to compute: no cluster or pool started
         results = run_study(feasible, cache, progress=progress, task=task)
@@ -155,18 +157,12 @@ def run_sweep(
     return points, [None if c is None else next(found) for c in cases]
 
 
-def outcome(result: dict | None) -> str:
+def outcome(result: CaseResult | None) -> str:
     """``ok``, ``limit``, ``failed``, ``infeasible`` or ``pending`` (module doc)."""
-    if result is None:
-        return "infeasible"
-    if "failed" in result:
-        return "failed"
-    if "pending" in result:
-        return "pending"
-    return "limit" if result.get("limit") else "ok"
+    return "infeasible" if result is None else result.outcome
 
 
-def outcome_rows(points: Sequence[DesignPoint], results: Sequence[dict | None]) -> dict:
+def outcome_rows(points: Sequence[DesignPoint], results: Sequence[CaseResult | None]) -> dict:
     """One row per design point: its ratios, outcome, reason and wall time."""
     names = list(points[0].ratios) if points else []
     rows: dict[str, list] = {k: [] for k in ("design", *names, "t_mm", "outcome", "reason",
@@ -178,17 +174,16 @@ def outcome_rows(points: Sequence[DesignPoint], results: Sequence[dict | None]) 
         rows["t_mm"].append(p.thickness)
         kind = outcome(r)
         rows["outcome"].append(kind)
-        reason = p.infeasible if r is None else r.get("failed") or r.get("pending") or (
-            r.get("limit") or {}).get("message", "")  # fmt: skip
+        reason = p.infeasible if r is None else r.reason
         rows["reason"].append(" ".join(str(reason).split()))
-        held = max(r["table"]["pressure_kPa"]) if r is not None and kind in ("ok", "limit") \
+        held = float(r.pressures_kpa.max()) if r is not None and kind in ("ok", "limit") \
             else float("nan")
         rows["p_max_held_kPa"].append(held)
-        rows["wall_time_s"].append(float("nan") if r is None else r.get("wall_time_s"))
+        rows["wall_time_s"].append(float("nan") if r is None else r.wall_time_s)
     return rows
 
 
-def atlas_rows(points: Sequence[DesignPoint], results: Sequence[dict | None]) -> dict:
+def atlas_rows(points: Sequence[DesignPoint], results: Sequence[CaseResult | None]) -> dict:
     """The atlas's tidy table: one row per design with a result and pressure held: the
     ratios, t (mm), p (kPa), k (N/mm), k0/t (N/mm^2), k/k0, R (mm) and R/R0."""
     names = list(points[0].ratios) if points else []
@@ -198,11 +193,9 @@ def atlas_rows(points: Sequence[DesignPoint], results: Sequence[dict | None]) ->
     for p, r in zip(points, results, strict=True):
         if outcome(r) not in ("ok", "limit"):
             continue
-        assert r is not None
-        t = r["table"]
-        k = np.asarray(t["k_N_per_mm"], dtype=float)
-        radius = np.asarray(t["radius_mm"], dtype=float)
-        for i, pressure in enumerate(t["pressure_kPa"]):
+        assert r is not None and r.table is not None
+        k, radius = r.stiffness, r.radius
+        for i, pressure in enumerate(r.table["pressure_kPa"]):
             rows["design"].append(p.index)
             for name in names:
                 rows[name].append(p.ratios[name])

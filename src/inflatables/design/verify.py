@@ -14,11 +14,12 @@ from pathlib import Path
 
 import numpy as np
 
+from ..studies.result import CaseResult
 from .atlas import atlas_model
 from .problem import Candidate, Problem, scaled_protocol
 from .search import search
 from .space import DesignSpace
-from .surrogate import Surrogate
+from .surrogate import Surrogate, design_row
 
 
 def verification_case(problem: Problem, candidate: Candidate):
@@ -42,24 +43,12 @@ def verification_case(problem: Problem, candidate: Candidate):
                 protocol=scaled_protocol(t), label=f"candidate t = {t:.3g} mm")  # fmt: skip
 
 
-def _curve(result: dict):
-    """A full-model result's p (kPa), k (N/mm), R (mm) and its wall t (mm), or None where
-    it holds no result."""
-    table = result.get("table") if "failed" not in result else None
-    if not table:
-        return None
-    p, k, radius = (np.asarray(table[c], dtype=float)
-                    for c in ("pressure_kPa", "k_N_per_mm", "radius_mm"))  # fmt: skip
-    return p, k, radius, float(result["inputs"]["particle"]["thickness_mm"])
-
-
-def verified_values(problem: Problem, result: dict) -> dict[str, float]:
+def verified_values(problem: Problem, result: CaseResult) -> dict[str, float]:
     """Each target's quantity from a full-model result (NaN where it holds no result)."""
     out = {t.key: math.nan for t in problem.targets}
-    curve = _curve(result)
-    if curve is None:
+    if not result.ok:
         return out
-    p, k, radius, t = curve
+    p, k, radius, t = result.pressures_kpa, result.stiffness, result.radius, result.thickness
     for target in problem.targets:
         q, at = target.quantity, target.pressure_kpa
         if at is None:
@@ -74,24 +63,15 @@ def verified_values(problem: Problem, result: dict) -> dict[str, float]:
     return out
 
 
-def with_design(surrogate: Surrogate, ratios: dict[str, float], result: dict) -> Surrogate:
-    """The surrogate with one more training design (a verification's full-model result),
-    refitted with its hyperparameters and its near-limit calibration kept."""
-    curve = _curve(result)
-    if curve is None:
+def with_design(surrogate: Surrogate, ratios: dict[str, float],
+                result: CaseResult) -> Surrogate:  # fmt: skip
+    """The surrogate with one more training design (a verification's full-model result,
+    its row by :func:`~inflatables.design.surrogate.design_row`), refitted with its
+    hyperparameters and its near-limit calibration kept."""
+    if not result.ok:
         return surrogate
-    p, k, radius, t = curve
-    row = {q: math.nan for q in surrogate.quantities}
-    row["k0_over_t"] = float(k[0] / t)
-    row["p_max"] = float(p.max())
-    for q in surrogate.quantities:
-        if "@" not in q:
-            continue
-        base, at = q.split("@")
-        i = np.flatnonzero(np.isclose(p, float(at), rtol=1e-5))  # keys: 6 digits
-        if i.size:
-            j = int(i[0])
-            row[q] = float(k[j] / k[0] if base == "k_over_k0" else radius[j] / radius[0])
+    built = design_row(result)
+    row = {q: built.get(q, math.nan) for q in surrogate.quantities}
     x = np.vstack([surrogate.x, [[ratios[n] for n in surrogate.names]]])
     values = {q: np.append(v, row[q]) for q, v in surrogate.values.items()}
     return Surrogate(dict(surrogate.bounds), x, values, dict(surrogate.info),
@@ -167,7 +147,8 @@ def design(problem: Problem, verify: int = 2, rounds: int = 3, n: int = 5,
         if not missed or round_ == rounds:
             break
         for c, _ in missed:
-            problem.surrogate = with_design(problem.surrogate, c.ratios, c.verification or {})
+            assert c.verification is not None
+            problem.surrogate = with_design(problem.surrogate, c.ratios, c.verification)
         log.append(f"round {round_}: added {len(missed)} verified designs to the surrogate "
                    f"({len(problem.surrogate.x)} designs) and searched again")
     done = {(tuple(c.ratios.values()), c.thickness): c for c in verifications}

@@ -130,7 +130,7 @@ def estimate(particle: TypeI | TypeII, order: int, mesh_size: float, pressures: 
 
 
 def estimate_case(case) -> Estimate:
-    """The size of one study case (:class:`~inflatables.study.Case`), run on one core."""
+    """The size of one study case (:class:`~inflatables.studies.runner.Case`), run on one core."""
     from .protocol import Protocol
 
     closures = Protocol((0.0,), **dict(case.protocol)).closures(case.particle.radius)

@@ -4,7 +4,7 @@
 runs the protocol on each mesh and returns a :class:`SimulationResult` holding every
 curve and the per-pressure means and standard deviations over trials (the paper's
 N_r independent runs). With ``out`` it also writes the result files
-(:mod:`inflatables.io`).
+(:mod:`inflatables.output.files`).
 """
 
 from __future__ import annotations
@@ -177,22 +177,22 @@ def simulate(
     Parameters
     ----------
     particle : the particle (default: the paper's type I with r/t = 0).
-    model : a :class:`~inflatables.contracts.ParticleModel`: :class:`SpringModel`
+    model : a :class:`~inflatables.core.contracts.ParticleModel`: :class:`SpringModel`
         (default: a = 0, paper parameters) or
         :class:`~inflatables.models.continuum.ContinuumModel` (hyperelastic solid).
     pressures : ``"0:1:11psi"``-style string with a unit, or numbers in kPa. A zero
         pressure is added in front if missing (k0 is measured at p = 0).
     trials : N_r, the number of independent mesh realisations (seeds seed, seed+1...).
     mesh_size : target tetrahedron edge length (mm).
-    solver : minimiser options (:class:`~inflatables.protocol.SolverOptions`).
-    protocol : overrides of :class:`~inflatables.protocol.Protocol` fields other than
+    solver : minimiser options (:class:`~inflatables.experiment.setup.SolverOptions`).
+    protocol : overrides of :class:`~inflatables.experiment.protocol.Protocol` fields other than
         the pressures (``step``, ``closure`` in mm or ``max_strain``, ``fit_closure``,
         ``moving``, ...; default: the experiments' 2 mm).
     progress : show a progress bar on stderr.
     jobs : processes for the compression sweeps of one mesh (None: min(cores, 4)).
     up_to_limit : a pressure the particle cannot hold ends the curves at the highest
         pressure held (at least two: 0 and one more) instead of raising
-        :class:`~inflatables.protocol.PressureLimitError`; the result's ``limit`` says
+        :class:`~inflatables.experiment.protocol.PressureLimitError`; the result's ``limit`` says
         why, and the later trials run to the pressures the first one held.
     """
     particle = particle or TypeI()

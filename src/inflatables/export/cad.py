@@ -1,6 +1,6 @@
 """The particle as CAD: an OpenCASCADE solid from the spec that is meshed, as STEP and STL.
 
-:func:`particle_solid` adds to a gmsh model the same solid :mod:`inflatables.meshing`
+:func:`particle_solid` adds to a gmsh model the same solid :mod:`inflatables.geometry.meshing`
 meshes (the outer profile minus the cavity, revolved about z; lengths in mm), whole, and
 optionally the features a cast particle has (paper, Methods, Particle Fabrication):
 

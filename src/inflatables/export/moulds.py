@@ -25,7 +25,7 @@ OpenCASCADE through gmsh:
 checks that the space the closed mould A leaves for the silicone has the volume of a
 particle half (within 0.5% with no draft; the draft's own change of volume is reported).
 Self-intersection: every pair of triangles whose bounding boxes overlap and that share no
-vertex is tested for crossing (:func:`inflatables.cad.self_intersections`).
+vertex is tested for crossing (:func:`inflatables.export.cad.self_intersections`).
 """
 
 from __future__ import annotations

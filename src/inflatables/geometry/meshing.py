@@ -1,4 +1,4 @@
-"""gmsh: particle spec -> tagged gmsh model -> :class:`~inflatables.mesh.Mesh`.
+"""gmsh: particle spec -> tagged gmsh model -> :class:`~inflatables.core.mesh.Mesh`.
 
 Two steps, as in dolfinx's gmsh demos:
 

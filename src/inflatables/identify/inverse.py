@@ -11,7 +11,7 @@ on k itself (not only k/k0), with sigma_i the measured standard deviation (or
 ``relative_sigma`` x k_i where none is given). The parameters may be the law's constants
 (``C10``, ``C20``, ``mu_1``, ...), the particle's geometry fields (``cap_thickness``,
 ``thickness``, ``cavity_fillet_radius``, ``fillet_aspect``...; lengths in mm) and the
-fabrication features of :mod:`inflatables.fabrication` (``seam_modulus_ratio``,
+fabrication features of :mod:`inflatables.models.fabrication` (``seam_modulus_ratio``,
 ``seam_width``, ``inlet_modulus_ratio``...; their starting values from ``Setup.
 fabrication``); each target's mesh is made once per geometry (same seed), so a fit of
 material and fabrication parameters moves no node.

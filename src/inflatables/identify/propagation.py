@@ -24,6 +24,7 @@ import numpy as np
 
 from ..experiment.curve import run_curve
 from ..materials.files import Uncertainty
+from ..studies.result import CaseResult
 
 
 @dataclass(frozen=True, eq=False)
@@ -154,7 +155,7 @@ def band_from_runs(
 
 
 def material_band(result, uncertainty: Uncertainty, jobs: int | None = None) -> Band:
-    """The band of ``result`` (a :class:`~inflatables.simulation.SimulationResult` of a
+    """The band of ``result`` (a :class:`~inflatables.experiment.simulate.SimulationResult` of a
     continuum model) from ``uncertainty`` (see the module docstring)."""
     model = result.model
     material = model.material
@@ -178,7 +179,7 @@ def material_band(result, uncertainty: Uncertainty, jobs: int | None = None) -> 
 
 
 def with_material(case, material):
-    """``case`` (a :class:`~inflatables.study.Case`) with ``material`` in its continuum
+    """``case`` (a :class:`~inflatables.studies.runner.Case`) with ``material`` in its continuum
     model; a case of another model (the spring network) is returned as it is."""
     model = case.model
     if model.material is None:
@@ -207,14 +208,7 @@ def band_cases(case, runs_plan: Plan) -> list:
     return out
 
 
-def band_of_results(runs_plan: Plan, nominal: dict, runs: list[dict]) -> Band:
-    """The band of a study case from its result and its band cases' results (the study
-    cache's dicts, each with a ``table``)."""
-
-    def arrays(r):
-        t = r["table"]
-        return np.asarray(t["k_N_per_mm"], dtype=float), np.asarray(t["radius_mm"], dtype=float)
-
-    k0, r0 = arrays(nominal)
-    return band_from_runs(runs_plan, np.asarray(nominal["table"]["pressure_kPa"]), k0, r0,
-                          [arrays(r) for r in runs])  # fmt: skip
+def band_of_results(runs_plan: Plan, nominal: CaseResult, runs: list[CaseResult]) -> Band:
+    """The band of a study case from its result and its band cases' results."""
+    return band_from_runs(runs_plan, nominal.pressures_kpa, nominal.stiffness, nominal.radius,
+                          [(r.stiffness, r.radius) for r in runs])  # fmt: skip

@@ -21,7 +21,7 @@ from several exponent sets (Ogden's own 1972 set 1.3, 5, -2 and simpler ones) an
 the best. The standard errors are the usual ones of nonlinear least squares:
 cov = s^2 (J^T J)^-1 with s^2 = sum r^2 / (n - p) and J the residuals' Jacobian at the
 optimum. The fitted law is checked for Drucker stability
-(:func:`~inflatables.homogeneous.stability`) up to ``max_stretch``.
+(:func:`~inflatables.materials.homogeneous.stability`) up to ``max_stretch``.
 """
 
 from __future__ import annotations

@@ -11,7 +11,7 @@ With the faces normal to the last stretch free of traction, the Cauchy stress al
 loading direction is sigma_1 - sigma_f with, for the invariant form of a law,
 sigma_i = 2 (lambda_i^2 W1 - lambda_i^-2 W2) - p, and for the stretch form
 sigma_i = lambda_i w'(lambda_i) - p. The nominal (engineering) stress, force per
-undeformed area, is P = sigma_1 / lambda. The laws are those of :mod:`inflatables.laws`
+undeformed area, is P = sigma_1 / lambda. The laws are those of :mod:`inflatables.materials.laws`
 (their isochoric invariants equal the full ones here: J = 1). Stresses in MPa.
 
 :func:`stability` is the check ABAQUS' "evaluate" makes (Drucker stability of the three

@@ -1,4 +1,4 @@
-"""Materials of the continuum model: a law from :mod:`inflatables.laws`, its constants and
+"""Materials of the continuum model: a law from :mod:`inflatables.materials.laws`, its constants and
 the bulk-modulus ratio, plus the named presets (material files shipped with the package,
 each with its source and uncertainty band).
 

@@ -12,7 +12,7 @@ standard deviation (ddof = 1) over samples x repeats at each pressure.
 
 :func:`read_test_csv` reads a CSV per test with the columns ``displacement_mm``,
 ``force_N``, ``pressure_kPa`` or ``pressure_psi``, ``sample`` and ``repeat`` (the last
-three constant within a file); malformed files raise :class:`~inflatables.experiments.
+three constant within a file); malformed files raise :class:`~inflatables.measured.authors.
 DataError` naming the file and line.
 """
 

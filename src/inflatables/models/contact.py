@@ -1,8 +1,8 @@
 """Contact models: the plates a particle is compressed between, as a parameter of any model.
 
 Each spec is a plain frozen dataclass that builds its energy term
-(:class:`~inflatables.contracts.ContactTerm`) for a mesh from the scales the model
-reports (:class:`~inflatables.contracts.ContactScales`):
+(:class:`~inflatables.core.contracts.ContactTerm`) for a mesh from the scales the model
+reports (:class:`~inflatables.core.contracts.ContactScales`):
 
 - :class:`RoughContact`: the paper's rough plates (Eq. 5), square lattices of spheres of
   diameter d_s = ``sphere_factor`` <l0> with that spacing, one sphere per mesh node,

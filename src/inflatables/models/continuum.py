@@ -51,7 +51,7 @@ class ContinuumModel:
     contact: ContactSpec = FlatContact()
     symmetry: str = "eighth"
     order: int = 2
-    #: seam and inlet patch (:mod:`inflatables.fabrication`); default none
+    #: seam and inlet patch (:mod:`inflatables.models.fabrication`); default none
     fabrication: Fabrication = Fabrication()
 
     def __post_init__(self) -> None:

@@ -3,7 +3,7 @@
 :class:`SpringModel` is a plain spec (softening ``a``, energy scale ``u_l`` or a target
 modulus, spring construction, and the plates as a contact model, by default the paper's
 rough plates); :meth:`SpringModel.build` turns it into a :class:`BuiltSpringModel` on
-one mesh: the calibration (:func:`~inflatables.calibration.calibrate_network`), the
+one mesh: the calibration (:func:`~inflatables.models.network_modulus.calibrate_network`), the
 network term and the contact term.
 
 Parameter choices (paper, "FEM Simulations for Type I Particles"):

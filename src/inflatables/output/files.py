@@ -12,7 +12,7 @@ A run writes, in its output folder:
   ``states.pvd``, a ParaView collection indexed by pressure.
 
 The folder is checked before the run, locked while it lasts, and written whole or not at
-all (:mod:`inflatables.output_folder`): a re-run replaces the files of the previous run and
+all (:mod:`inflatables.output.folder`): a re-run replaces the files of the previous run and
 keeps the ones you put there.
 """
 
@@ -57,7 +57,7 @@ def write_states_vtu(result: SimulationResult, folder: Path) -> None:
     """ParaView files of the first trial's inflated and compressed states.
 
     Tetrahedra carry the displacement (points) and the model's fields
-    (:meth:`~inflatables.contracts.BuiltModel.fields`: for the continuum model the
+    (:meth:`~inflatables.core.contracts.BuiltModel.fields`: for the continuum model the
     element-mean maximum principal strain <lambda_1> - 1, for the spring network each
     node's largest spring strain); a model with springs adds a file of line cells with
     each spring's strain. A model cut by symmetry is written whole (mirrored), as the
@@ -109,7 +109,7 @@ def write_states_vtu(result: SimulationResult, folder: Path) -> None:
 
 def write_results(result: SimulationResult, out: str | Path, write_vtu: bool = True) -> Path:
     """Write every output of ``result`` into the folder ``out`` (checked, locked and
-    published as :mod:`inflatables.output_folder` says); returns the folder."""
+    published as :mod:`inflatables.output.folder` says); returns the folder."""
     with reserve(out, "simulate") as reservation:
         return reservation.publish(lambda folder: write_result_files(result, folder, write_vtu))
 
@@ -138,7 +138,7 @@ def write_result_files(result: SimulationResult, tmp: Path, write_vtu: bool = Tr
 def write_strain_sections(result: SimulationResult, folder: Path) -> None:
     """``strain_section.png`` (inflated) and ``strain_section_compressed.png`` at the
     highest pressure: lambda_1 - 1 on the plane y = 0 of the first trial (continuum only;
-    see :meth:`~inflatables.simulation.SimulationResult.strain_sections`)."""
+    see :meth:`~inflatables.experiment.simulate.SimulationResult.strain_sections`)."""
     from .plots import plot_section
 
     for section in result.strain_sections():

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import matplotlib
 
@@ -11,6 +12,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..units import kpa_to_psi, psi_to_kpa  # noqa: E402
+
+if TYPE_CHECKING:
+    from ..studies.result import CaseResult
 
 
 def _pressure_axis(ax) -> None:
@@ -90,16 +94,15 @@ def plot_section(
     plt.close(fig)
 
 
-def plot_study(results: list[dict], path: Path, column: str, label: str) -> None:
+def plot_study(results: list[CaseResult], path: Path, column: str, label: str) -> None:
     """One curve per case of a study: ``column`` of each case's table vs p (kPa)."""
     fig, ax = plt.subplots(figsize=(7.5, 4.5), constrained_layout=True)
     styles: dict[str, tuple] = {}
-    only_springs = all(r["label"].endswith(" springs") for r in results)
+    only_springs = all(r.label.endswith(" springs") for r in results)
     for r in results:
-        name, _, model = r["label"].partition(" ")
+        name, _, model = r.label.partition(" ")
         color = styles.setdefault(name, plt.cm.tab20(len(styles) % 20))
-        t = r["table"]
-        ax.plot(t["pressure_kPa"], t[column], marker="o", ms=3, color=color,
+        ax.plot(r.pressures_kpa, r.column(column), marker="o", ms=3, color=color,
                 ls="-" if model != "springs" else "--",
                 label=name if model != "springs" or only_springs else None)  # fmt: skip
     ax.axhline(1.0, color="0.6", lw=0.8, ls=":")
@@ -172,7 +175,7 @@ def plot_band(band, path: Path, title: str = "") -> None:
 
 def plot_study_bands(bands: dict, path: Path, title: str = "") -> None:
     """k/k0 and R/R0 vs p of a study's cases with the material's band (shaded), one
-    colour per case (``bands``: label -> :class:`~inflatables.propagation.Band`)."""
+    colour per case (``bands``: label -> :class:`~inflatables.identify.propagation.Band`)."""
     fig, (ax, ax_r) = plt.subplots(1, 2, figsize=(10, 4.2), constrained_layout=True)
     for i, (label, band) in enumerate(bands.items()):
         color = plt.cm.tab20(i % 20)

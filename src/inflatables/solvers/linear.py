@@ -175,7 +175,7 @@ class _Layout:
 class Cholesky:
     """Reusable sparse Cholesky factorisation ``A = L L^T`` of SPD matrices.
 
-    :meth:`factor_shifted` takes a :class:`~inflatables.energy.BlockHessian` and a
+    :meth:`factor_shifted` takes a :class:`~inflatables.core.energy.BlockHessian` and a
     relative diagonal shift; it keeps the sparsity pattern, CHOLMOD's matrix and the
     symbolic analysis between calls, so a refactorisation costs the numeric phase.
     :meth:`factor` takes any SciPy sparse matrix.
@@ -230,7 +230,7 @@ class Cholesky:
     def factor_shifted(self, h, relative_shift: float, fixed: np.ndarray | None = None) -> float:
         """Factorise ``H + mu I`` with ``mu = relative_shift * mean|diag H|``; returns mu.
 
-        ``h`` is a :class:`~inflatables.energy.BlockHessian` or a sum of them of a
+        ``h`` is a :class:`~inflatables.core.energy.BlockHessian` or a sum of them of a
         symmetric matrix; only the lower triangle is used. ``fixed`` (3N,) marks DOFs held
         in place: their rows and columns are replaced by those of the identity (times the
         diagonal scale), so a solve returns zero there for a zero right-hand side.

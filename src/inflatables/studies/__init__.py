@@ -27,7 +27,7 @@ __all__ = ["STUDIES", "Study", "StudyReport", "StudyRun", "add_radius_ratio", "c
            "register", "result_rows", "summary_text", "write_summary"]  # fmt: skip
 
 #: the modules of this folder that are not studies
-NOT_STUDIES = ("paper", "paper_figures", "registry", "runner")
+NOT_STUDIES = ("paper", "paper_figures", "registry", "result", "runner")
 
 for _module in sorted(pkgutil.iter_modules(__path__), key=lambda m: m.name):
     if _module.name not in NOT_STUDIES:

@@ -21,6 +21,7 @@ import numpy as np  # noqa: E402
 
 from ..units import kpa_to_psi, psi_to_kpa  # noqa: E402
 from .paper import R_OVER_T, SCALING_T, SECTION_KPA, SPRING_A  # noqa: E402
+from .result import CaseResult  # noqa: E402
 
 COLORS = {rt: plt.cm.viridis(i / (len(R_OVER_T) - 0.6)) for i, rt in enumerate(R_OVER_T)}
 SPRING_STYLE = {1.0: ("tab:blue", "^"), 0.33: ("m", "D"), 0.0: ("tab:green", "<")}
@@ -150,8 +151,8 @@ def fig_sections(curves: dict, variant: str, path: Path) -> Path | None:
     sections = {}
     for rt in R_OVER_T:
         curve = curves.get(("stiffness", variant, rt, 2.0))
-        if curve is not None and curve["cases"][0].get("sections"):
-            sections[rt] = curve["cases"][0]["sections"]
+        if curve is not None and curve["cases"][0].sections:
+            sections[rt] = curve["cases"][0].sections
     if not sections:
         return None
     values = np.concatenate([s["values"] for secs in sections.values() for s in secs])
@@ -349,11 +350,12 @@ TYPE_II_PANELS = (
 )
 
 
-def fig_type_ii(results: list[dict], measured: dict | None, column: str, path: Path) -> Path:
+def fig_type_ii(results: list[CaseResult], measured: dict | None, column: str,
+                path: Path) -> Path:  # fmt: skip
     """Figs. 7 (``column="k_over_k0"``) and 8 (``"radius_ratio"``, R(p)/R): one panel per
     group of labels, continuum solid with open symbols, springs dashed, measured solid
     symbols with dotted lines and their error bars."""
-    labels = sorted({r["label"].partition(" ")[0] for r in results} | set(measured or {}))
+    labels = sorted({r.label.partition(" ")[0] for r in results} | set(measured or {}))
     colors = {lab: plt.cm.tab20(i % 20) for i, lab in enumerate(labels)}
     fig, axes = plt.subplots(
         1,
@@ -363,14 +365,13 @@ def fig_type_ii(results: list[dict], measured: dict | None, column: str, path: P
     )
     for ax, (title, group) in zip(axes, TYPE_II_PANELS, strict=True):
         for r in results:
-            label, _, model = r["label"].partition(" ")
+            label, _, model = r.label.partition(" ")
             if label not in group:
                 continue
-            t = r["table"]
-            y = t[column] if column in t else np.asarray(t["radius_mm"]) / t["radius_mm"][0]
+            y = r.column(column)
             springs = model == "springs"
             ax.plot(
-                t["pressure_kPa"],
+                r.pressures_kpa,
                 y,
                 color=colors[label],
                 ls="--" if springs else "-",

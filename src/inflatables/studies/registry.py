@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from ..output.report import Section
+from .result import CaseResult
 from .runner import Case
 
 
@@ -30,15 +31,15 @@ class StudyRun:
 
     folder: Path
     cases: list[Case]
-    results: list[dict]
+    results: list[CaseResult]
     cached: list[bool]
     measured: Any
     quick: bool = False
     trials: int | None = None
 
     @property
-    def ok(self) -> list[tuple[Case, dict]]:
-        return [(c, r) for c, r in zip(self.cases, self.results, strict=True) if "failed" not in r]
+    def ok(self) -> list[tuple[Case, CaseResult]]:
+        return [(c, r) for c, r in zip(self.cases, self.results, strict=True) if r.ok]
 
 
 @dataclass(frozen=True, eq=False)
@@ -52,15 +53,13 @@ class StudyReport:
 # -- what most studies write ---------------------------------------------------------------
 
 
-def add_radius_ratio(results: list[dict]) -> list[dict]:
-    """Store R(p)/R(0) as ``radius_ratio`` in each result's table; returns ``results``."""
-    for r in results:
-        radius = np.asarray(r["table"]["radius_mm"])
-        r["table"]["radius_ratio"] = list(radius / radius[0])
+def add_radius_ratio(results: list[CaseResult]) -> list[CaseResult]:
+    """``results`` (a result reads R(p)/R(0) as ``column("radius_ratio")`` since 0.7; this
+    stored it in each table, and is kept for a release)."""
     return results
 
 
-def result_rows(pairs: list[tuple[Case, dict]]) -> tuple[dict, dict]:
+def result_rows(pairs: list[tuple[Case, CaseResult]]) -> tuple[dict, dict]:
     """``results.csv`` (one row per case and pressure) and ``summary.csv`` (per case: the
     sign of dk/dp at the first pressure above 0, k/k0 and R/R0 at the highest pressure
     held) of the cases with a result."""
@@ -71,10 +70,11 @@ def result_rows(pairs: list[tuple[Case, dict]]) -> tuple[dict, dict]:
                                                 "k_over_k0_at_p_max", "R_over_R0_at_p_max",
                                                 "limit", "wall_time_s")}  # fmt: skip
     for _, r in pairs:
-        t = r["table"]
+        t = r.table
+        assert t is not None  # the cases with a result
         radius = np.asarray(t["radius_mm"])
         for i, p in enumerate(t["pressure_kPa"]):
-            rows["case"].append(r["label"])
+            rows["case"].append(r.label)
             rows["pressure_kPa"].append(p)
             rows["k_N_per_mm"].append(t["k_N_per_mm"][i])
             rows["k_over_k0"].append(t["k_over_k0"][i])
@@ -83,18 +83,18 @@ def result_rows(pairs: list[tuple[Case, dict]]) -> tuple[dict, dict]:
             rows["height_mm"].append(t["height_mm"][i])
             rows["top1_strain_by_volume"].append(t["top1_strain_by_volume"][i])
         ratio = t["k_over_k0"]
-        summary["case"].append(r["label"])
+        summary["case"].append(r.label)
         summary["sign_dk_dp"].append("+" if len(ratio) > 1 and ratio[1] > 1 else "-")
         summary["p_max_kPa"].append(t["pressure_kPa"][-1])
         summary["k0_N_per_mm"].append(t["k_N_per_mm"][0])
         summary["k_over_k0_at_p_max"].append(ratio[-1])
         summary["R_over_R0_at_p_max"].append(radius[-1] / radius[0])
-        summary["limit"].append("limit point" if r.get("limit") else "")
-        summary["wall_time_s"].append(r["wall_time_s"])
+        summary["limit"].append("limit point" if r.limit else "")
+        summary["wall_time_s"].append(r.wall_time_s)
     return rows, summary
 
 
-def case_rows(cases: list[Case], results: list[dict], cached: list[bool]) -> dict:
+def case_rows(cases: list[Case], results: list[CaseResult], cached: list[bool]) -> dict:
     """``cases.csv``: per case its label, tags, model, mesh, pressures, outcome, wall time,
     whether it came from the cache, and its key."""
     tag_names = list(dict.fromkeys(name for c in cases for name, _ in c.tags))
@@ -102,19 +102,19 @@ def case_rows(cases: list[Case], results: list[dict], cached: list[bool]) -> dic
                                              "seed", "pressures", "p_max_kPa", "result",
                                              "wall_time_s", "source", "key", "limit")}  # fmt: skip
     for case, r, hit in zip(cases, results, cached, strict=True):
-        rows["case"].append(r["label"])
+        rows["case"].append(r.label)
         for name in tag_names:
             rows[name].append(case.tag(name, ""))
         rows["model"].append(case.model.label())
-        rows["mesh_size_mm"].append(r["inputs"]["mesh_size_mm"])
-        rows["seed"].append(r["inputs"]["seed"])
-        rows["pressures"].append(len(r["inputs"]["pressures_kPa"]))
-        rows["p_max_kPa"].append(max(r["inputs"]["pressures_kPa"]))
-        rows["result"].append("failed: " + r["failed"][:200] if "failed" in r else "ok")
-        rows["wall_time_s"].append(r["wall_time_s"])
+        rows["mesh_size_mm"].append(r.inputs["mesh_size_mm"])
+        rows["seed"].append(r.inputs["seed"])
+        rows["pressures"].append(len(r.inputs["pressures_kPa"]))
+        rows["p_max_kPa"].append(max(r.inputs["pressures_kPa"]))
+        rows["result"].append("ok" if r.failed is None else "failed: " + r.failed[:200])
+        rows["wall_time_s"].append(r.wall_time_s)
         rows["source"].append("cache" if hit else "computed")
         rows["key"].append(case.key())
-        rows["limit"].append((r.get("limit") or {}).get("message", "")[:200])
+        rows["limit"].append((r.limit or {}).get("message", "")[:200])
     return rows
 
 
@@ -139,7 +139,7 @@ def write_summary(run: StudyRun, figures: list | None = None) -> StudyReport:
     rows, summary = result_rows(pairs)
     write_table(run.folder / "results.csv", rows)
     write_table(run.folder / "summary.csv", summary)
-    results = add_radius_ratio([r for _, r in pairs])
+    results = [r for _, r in pairs]
     plot_study(results, run.folder / "k_over_k0.png", "k_over_k0", "k / k0")
     plot_study(results, run.folder / "radius.png", "radius_ratio", "R(p) / R")
     shown = figures or [(run.folder / "k_over_k0.png", "k/k0 vs p."),

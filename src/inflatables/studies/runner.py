@@ -1,6 +1,6 @@
 """Running many cases: each cached on disk, run on any executor.
 
-A :class:`Case` is one call of :func:`~inflatables.simulation.simulate` on one mesh seed:
+A :class:`Case` is one call of :func:`~inflatables.experiment.simulate.simulate` on one mesh seed:
 particle, model, pressures (kPa), mesh size, seed, protocol overrides and solver options.
 Its :meth:`Case.key` hashes every input and :data:`RESULTS_SCHEMA`, the version of the
 results, so a result is reused only by the very same case computed by code that gives
@@ -15,7 +15,7 @@ default a local process pool with ``jobs`` workers (``jobs = 1`` runs here), and
 and its result are plain picklable data. A case whose particle cannot hold all its
 pressures (a limit point) keeps the pressures it holds and says so in ``limit``. A
 continuum case also keeps its strain cross-sections at the highest pressure
-(``sections``, see :meth:`~inflatables.simulation.SimulationResult.strain_sections`).
+(``sections``, see :meth:`~inflatables.experiment.simulate.SimulationResult.strain_sections`).
 """
 
 from __future__ import annotations
@@ -40,6 +40,7 @@ from ..output.folder import write_atomically
 from ..solvers import SolverOptions
 from ..tasks import freeze, run_frozen
 from ..version import __version__
+from .result import CaseResult
 
 #: The version of the results. Bump it with every change that can move a number a user
 #: sees (a default, a tolerance, a protocol detail, a solver change that lands elsewhere),
@@ -164,28 +165,29 @@ def _run_case(case: Case, start: float, jobs: int) -> dict:
     }
 
 
-def _store(path: Path, result: dict) -> dict:
+def _store(path: Path, result: dict) -> CaseResult:
     """Write ``result`` atomically; return it as it reads back (tuples become lists), so
     fresh and cached results are the same data."""
     text = json.dumps(result, default=_plain)
     write_atomically(path, text)
-    return json.loads(text)
+    return CaseResult.from_json(json.loads(text))
 
 
 def cached_results(cases: Sequence[Case], cache: Path, retry_failed: bool = False
-                   ) -> list[dict | None]:  # fmt: skip
+                   ) -> list[CaseResult | None]:  # fmt: skip
     """Each case's result from ``cache``, or None where it is not there (or is a failure
     and ``retry_failed``, or a foreign or damaged file: computed again)."""
-    results: list[dict | None] = []
+    results: list[CaseResult | None] = []
     for case in cases:
         path = Path(cache) / f"{case.key()}.json"
         stored = None
         if path.exists():
             try:
-                stored = json.loads(path.read_text())
-            except ValueError:
+                data = json.loads(path.read_text())
+                stored = CaseResult.from_json(data) if isinstance(data, dict) else None
+            except (ValueError, TypeError):
                 stored = None
-            if stored is not None and retry_failed and "failed" in stored:
+            if stored is not None and retry_failed and stored.failed is not None:
                 stored = None
         results.append(stored)
     return results
@@ -224,14 +226,15 @@ def run_study(
     progress: bool = False,
     retry_failed: bool = False,
     task: Callable[[Case], dict] | None = None,
-) -> list[dict]:
-    """Results of ``cases`` in order, from ``cache`` where present, else computed.
+) -> list[CaseResult]:
+    """Results of ``cases`` in order (:class:`~inflatables.studies.result.CaseResult`),
+    from ``cache`` where present, else computed.
 
     ``executor``: any concurrent.futures executor (None: a process pool of ``jobs``
     workers, or this process when ``jobs == 1``; a case run in this process uses the cores
     for its compression sweeps, min(cores, 4) processes). An executor gets the cases
-    longest first (:func:`~inflatables.estimates.estimate_case`). Each result is stored in
-    ``cache`` the moment it arrives, so an interrupted study loses at most the cases in
+    longest first (:func:`~inflatables.experiment.estimates.estimate_case`). Each result is
+    stored in ``cache`` the moment it arrives, so an interrupted study loses at most the cases in
     flight.
     ``retry_failed``: recompute the cases cached as failures (after a change of solver
     or code that the key does not see), keep the cached results. ``task``: what an

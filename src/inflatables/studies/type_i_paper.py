@@ -44,6 +44,7 @@ from ..terms.springs import U_L_DEFAULT
 from ..units import psi_to_kpa
 from .paper import PAPER_GEOMETRY, R_OVER_T, SCALING_T, SPRING_A
 from .registry import Study, StudyReport, StudyRun, register
+from .result import CaseResult
 from .runner import Case
 
 
@@ -130,7 +131,7 @@ def type_i_paper(quick: bool = False, trials: int | None = None) -> list[PaperCa
     return out
 
 
-def curves(paper_cases: list[PaperCase], results: list[dict]) -> dict[tuple, dict]:
+def curves(paper_cases: list[PaperCase], results: list[CaseResult]) -> dict[tuple, dict]:
     """Per (group, variant, r/t, t): the curve over pressures, mean and standard deviation
     over the trials that gave a result (ddof = 1 when there are several).
 
@@ -139,20 +140,20 @@ def curves(paper_cases: list[PaperCase], results: list[dict]) -> dict[tuple, dic
     top1_strain_by_volume, trials, wall_time_s (sum over trials), and ``cases`` (the
     results). The scaling group's t = 2 mm curve is the stiffness group's r/t = 2 one.
     """
-    groups: dict[tuple, list[dict]] = {}
+    groups: dict[tuple, list[CaseResult]] = {}
     for pc, r in zip(paper_cases, results, strict=True):
-        if "failed" not in r:
+        if r.ok:
             groups.setdefault((pc.group, pc.variant, pc.r_over_t, pc.thickness), []).append(r)
     out = {}
     for key, rs in groups.items():
-        n = min(len(r["table"]["pressure_kPa"]) for r in rs)  # trials share pressures
+        n = min(len(r.pressures_kpa) for r in rs)  # trials share pressures
         tab = {
-            c: np.array([r["table"][c][:n] for r in rs])
+            c: np.array([r.column(c)[:n] for r in rs])
             for c in ("k_N_per_mm", "radius_mm", "top1_strain", "top1_strain_by_volume")
         }
         ratio = tab["k_N_per_mm"] / tab["k_N_per_mm"][:, :1]
         ddof = 1 if len(rs) > 1 else 0
-        curve: dict[str, Any] = {"pressure_kPa": np.asarray(rs[0]["table"]["pressure_kPa"][:n])}
+        curve: dict[str, Any] = {"pressure_kPa": rs[0].pressures_kpa[:n]}
         for name, values in (
             ("k_N_per_mm", tab["k_N_per_mm"]),
             ("k_over_k0", ratio),
@@ -164,7 +165,7 @@ def curves(paper_cases: list[PaperCase], results: list[dict]) -> dict[tuple, dic
         curve["radius_mm"] = tab["radius_mm"].mean(axis=0)
         curve["top1_strain_by_volume"] = tab["top1_strain_by_volume"].mean(axis=0)
         curve["trials"] = len(rs)
-        curve["wall_time_s"] = float(sum(r["wall_time_s"] for r in rs))
+        curve["wall_time_s"] = float(sum(r.wall_time_s or 0.0 for r in rs))
         curve["cases"] = rs
         out[key] = curve
     two = out.get(("stiffness", "neo-hookean", 2.0, 2.0))
@@ -175,7 +176,7 @@ def curves(paper_cases: list[PaperCase], results: list[dict]) -> dict[tuple, dic
 
 def agreement_table(curves_by_key: dict[tuple, dict], measured: dict) -> dict[str, list]:
     """Per model variant and r/t: RMS difference of k/k0 and RMS relative error of k
-    against the measured curves (:func:`~inflatables.experiments.agreement`), and k0
+    against the measured curves (:func:`~inflatables.measured.authors.agreement`), and k0
     model / measured. A curve that stops short of the measured pressures (a limit point)
     gets NaN measures, not numbers over part of the range."""
     from ..measured.authors import agreement
@@ -324,11 +325,11 @@ def _results_rows(paper_cases, results):
         c: [] for c in ("case", "group", "model", "r_over_t", "t_mm", "trial", *cols)
     }
     for pc, r in zip(paper_cases, results, strict=True):
-        if "failed" in r:
+        if r.table is None or not r.ok:
             continue
-        for i in range(len(r["table"]["pressure_kPa"])):
+        for i in range(len(r.table["pressure_kPa"])):
             for c, v in (
-                ("case", r["label"]),
+                ("case", r.label),
                 ("group", pc.group),
                 ("model", pc.variant),
                 ("r_over_t", pc.r_over_t),
@@ -337,7 +338,7 @@ def _results_rows(paper_cases, results):
             ):
                 rows[c].append(v)
             for c in cols:
-                rows[c].append(r["table"][c][i])
+                rows[c].append(r.table[c][i])
     return rows
 
 

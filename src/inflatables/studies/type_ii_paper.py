@@ -26,7 +26,7 @@ from ..models.continuum import ContinuumModel
 from ..models.network import SpringModel
 from ..solvers import SolverOptions
 from ..units import psi_to_kpa
-from .registry import Study, StudyReport, StudyRun, add_radius_ratio, register, write_summary
+from .registry import Study, StudyReport, StudyRun, register, write_summary
 from .runner import Case
 
 #: Mesh size (mm) of the unscaled particles in ``type-ii-paper``.
@@ -98,7 +98,7 @@ def write(run: StudyRun) -> StudyReport:
     """The summary tables, and Figs. 7 and 8 (with the measured curves where given)."""
     from .paper_figures import fig_type_ii
 
-    results = add_radius_ratio([r for _, r in run.ok])
+    results = [r for _, r in run.ok]
     figures = [
         (fig_type_ii(results, run.measured, "k_over_k0", run.folder / "fig7_k_over_k0"),
          "k/k0 vs p, grouped as the paper's Fig. 7."),

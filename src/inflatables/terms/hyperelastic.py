@@ -1,6 +1,6 @@
 """Nearly incompressible hyperelastic solids on tetrahedra (paper Eq. 1 and beyond).
 
-The strain energy is split into an isochoric part W (a law of :mod:`inflatables.laws`,
+The strain energy is split into an isochoric part W (a law of :mod:`inflatables.materials.laws`,
 a function of the isochoric invariants I1bar = J^(-2/3) I1, I2bar = J^(-4/3) I2 of
 C = F^T F or of the isochoric principal stretches) and a volumetric part
 U(theta) = K/2 (theta - 1)^2 evaluated on the element's mean dilatation
@@ -33,7 +33,7 @@ F^-T dN_a), with no intermediate arrays and no allocation per point. The kernels
 kinematic stages run the elements in parallel threads (numba ``prange``).
 
 Each element's energy may be scaled by a modulus factor s_e (``modulus_scale``: a seam
-or a glued patch of :mod:`inflatables.fabrication`); its volumetric part then uses
+or a glued patch of :mod:`inflatables.models.fabrication`); its volumetric part then uses
 K_e = s_e K, and ``bulk_modulus`` is per element.
 
 Energies in N*mm, positions in mm. Kernels are numba-compiled loops over elements.

@@ -1,6 +1,6 @@
 """The inflation load: cavity volume V(x) and the pressure energy -p V(x).
 
-With the cavity triangles oriented out of the cavity (see :mod:`inflatables.mesh`),
+With the cavity triangles oriented out of the cavity (see :mod:`inflatables.core.mesh`),
 
     V(x) = (1/6) sum_f x_a . (x_b x x_c),
 

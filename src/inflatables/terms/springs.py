@@ -187,6 +187,6 @@ def affine_modulus(network: SpringNetwork, volume: float) -> float:
     is fully symmetric, so its isotropic part has Lame constants lambda = mu =
     u_l n_s / 15, hence E = n_s u_l / 6 and nu = 1/4, with n_s = (sum_s m_s) / V the
     spring number density (mm^-3) and ``volume`` V in mm^3. Non-affine relaxation makes
-    the real modulus smaller: measure it with :mod:`inflatables.calibration`.
+    the real modulus smaller: measure it with :mod:`inflatables.models.network_modulus`.
     """
     return network.u_l * network.n_springs / volume / 6.0
