@@ -17,12 +17,14 @@ def _load(name):
     return module
 
 
+@pytest.mark.slow
 def test_example_01_runs_at_smoke_size(capsys):
     _load("01_spring_network_type_i").main(["--quick"])
     out = capsys.readouterr().out
     assert out.count("\n") == 3  # header + r/t = 0 and 2
 
 
+@pytest.mark.slow
 def test_example_01_spring_network_k0():
     tables = _load("01_spring_network_type_i").main(["--quick"])
     assert tables[0.0, 0.0]["k_N_per_mm"][0] == pytest.approx(0.18832, rel=1e-4)
@@ -37,6 +39,7 @@ def test_example_02_continuum_signs_of_dk_dp():
     assert sharp["k_over_k0"][1] < 1 < round_["k_over_k0"][1]
 
 
+@pytest.mark.slow
 def test_example_03_type_ii_stiffens_and_grows():
     table = _load("03_type_ii_particle").main(["--quick"])
     # closed by 2 mm, the experiments (1.1010 when it closed by 10% of 2R, 4 mm)
@@ -51,6 +54,7 @@ def test_example_04_the_lattice_loads_later_than_flat_plates():
     assert k0["flat, mu = 0.15"] / k0["flat, sticking"] == pytest.approx(0.9755, abs=0.005)
 
 
+@pytest.mark.slow
 def test_example_05_ogden_block_matches_its_closed_form():
     out = _load("05_ogden_material").main(["--quick"])
     assert out["block_kPa_at_1.5"] == pytest.approx(out["closed_form_kPa"][1.5], rel=2e-3)

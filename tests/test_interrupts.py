@@ -34,6 +34,7 @@ def test_a_second_ctrl_c_raises_at_once():
             time.sleep(1)  # not reached: the handler raised
 
 
+@pytest.mark.slow
 def test_a_wait_on_workers_sees_the_request():
     with interrupts.handling_signals(), ThreadPoolExecutor(1) as pool:
         slow = pool.submit(time.sleep, 3.0)

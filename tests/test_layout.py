@@ -105,6 +105,7 @@ def test_no_import_circle_in_the_package():
     assert found == [], "import circles: " + "; ".join(" <-> ".join(c) for c in found)
 
 
+@pytest.mark.slow
 def test_the_check_finds_a_circle_added_on_purpose(tmp_path):
     """The checker itself: a copy of the package with one import added that closes a
     circle (the mesh importing the simulation, which imports the mesh) is refused, and so
@@ -175,6 +176,7 @@ def test_renamed_classes_keep_their_old_names_for_a_release():
         assert inflatables.TypeI and inflatables.run_curve
 
 
+@pytest.mark.slow
 def test_the_package_imports_in_a_fresh_interpreter_without_a_warning():
     run = subprocess.run([sys.executable, "-W", "error", "-c", "import inflatables.cli"],
                          capture_output=True, text=True)  # fmt: skip

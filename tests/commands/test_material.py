@@ -55,6 +55,7 @@ def test_material_fit_writes_a_material_file_simulate_takes(tmp_path, data_file,
     assert inputs["model"]["material"]["constants"] == pytest.approx(entry.material.constants)
 
 
+@pytest.mark.slow
 def test_ogden_fit_and_held_constants(tmp_path, data_file):
     out = tmp_path / "ogden"
     assert main(["material", "fit", str(data_file), "--law", "ogden", "--terms", "2",

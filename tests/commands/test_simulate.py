@@ -32,6 +32,7 @@ def run_dir(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 def test_simulate_writes_every_output(run_dir):
     names = {p.name for p in run_dir.iterdir()}
     assert {"results.csv", "force_displacement.csv", "inputs.json", "k_over_k0.png", "vtu"} <= names
@@ -114,6 +115,7 @@ def test_foreign_folder_is_not_overwritten(tmp_path, capsys):
     assert (tmp_path / "notes.txt").read_text() == "precious"
 
 
+@pytest.mark.slow
 def test_pressure_the_particle_cannot_hold_exits_3_and_writes_nothing(tmp_path, capsys):
     # one spring per unique edge with the paper's literal u_l on a 2 mm mesh: Y ~ 3 kPa
     code = main(["simulate", "--springs", "unique", "--u-l", "0.018", "--mesh-size", "2",
@@ -143,6 +145,7 @@ def test_readme_opens_with_the_two_commands(tmp_path):
     assert (tmp_path / "quickstart" / "k_over_k0.png").exists()
 
 
+@pytest.mark.slow
 def test_continuum_model_from_the_command_line(tmp_path):
     import meshio
 
@@ -262,6 +265,7 @@ def test_errors_name_the_options_as_typed(tmp_path, capsys, args, words):
     assert "radius R =" not in err and "youngs_modulus" not in err
 
 
+@pytest.mark.slow
 def test_the_network_holds_what_a_user_tries_first_on_a_coarse_mesh(tmp_path):
     """``--mesh-size 2`` with the default network: its modulus stays the paper's 180 kPa
     (u_l recalibrated) and the particle holds 0.5 psi; the paper's literal u_l

@@ -64,6 +64,7 @@ def test_the_picks_fill_the_part_of_the_space_without_designs():
         select(s, pool, -1)
 
 
+@pytest.mark.slow
 def test_a_quantity_at_a_pressure_the_candidate_cannot_hold_does_not_count():
     """Where the surrogate of the highest pressure held says a design balloons before
     6.9 kPa, its R/R0 there is no reason to pick it."""

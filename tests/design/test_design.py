@@ -122,7 +122,6 @@ def true_k_over_k0(ratios, p_kpa):
     return 1 + (0.1 * ratios["r_over_t"] - 0.02 * ratios["R_over_t"]) * p_kpa / PSI
 
 
-@pytest.mark.slow
 def test_the_search_finds_designs_that_truly_meet_the_targets():
     s = _known_surrogate()
     targets = [parse_target("k_over_k0@1psi=1.1+-0.01"), parse_target("R_over_R0@1psi>=1.05"),
@@ -194,7 +193,8 @@ def test_the_scaled_protocol_makes_the_atlas_scale_free():
     out = {}
     for t in (1.0, 2.0):
         particle = DesignSpace("I", thickness=t).particle(
-            {"r_over_t": 1.0, "R_over_t": 5.0, "H_over_t": 5.0})
+            {"r_over_t": 1.0, "R_over_t": 5.0, "H_over_t": 5.0}
+        )
         case = Case(particle, ContinuumModel(), (0.0, 0.25 * PSI), mesh_size=t,
                     protocol=scaled_protocol(t))  # fmt: skip
         table = run_case(case)["table"]
@@ -267,7 +267,7 @@ def test_bad_input_exits_2_and_writes_nothing(tmp_path, capsys):
     assert main(["design", "--particle", "II", "--out", str(out)]) == 2
     assert "no targets" in capsys.readouterr().err
     bad = tmp_path / "t.toml"
-    bad.write_text("targets = [\"k0_N_per_mm=0.1:0.2\"]\nfixes = {R = 20}\n")
+    bad.write_text('targets = ["k0_N_per_mm=0.1:0.2"]\nfixes = {R = 20}\n')
     assert main(["design", "--particle", "II", "--targets-file", str(bad), "--out",
                  str(out)]) == 2  # fmt: skip
     assert "unknown keys fixes" in capsys.readouterr().err
@@ -287,6 +287,7 @@ def test_a_targets_file_gives_the_question(tmp_path, capsys):
     assert "searched the atlas" in capsys.readouterr().out
 
 
+@pytest.mark.slow
 def test_a_fixed_wall_outside_what_can_be_moulded_is_refused():
     """Issue 29: ``--fix t=0.1`` kept a 0.1 mm wall below the 1 mm minimum silently."""
     s = _known_surrogate()
@@ -303,8 +304,22 @@ def test_a_fixed_wall_outside_what_can_be_moulded_is_refused():
 def test_design_with_two_bounds_on_one_quantity_writes_one_column(tmp_path, capsys):
     """Issue 29: a traceback in write_table (two columns of one name); now one target."""
     out = tmp_path / "d"
-    code = main(["design", "--particle", "I", "--target", "k_over_k0@1psi>=0.8", "--target",
-                 "k_over_k0@1psi<=1.2", "--verify", "0", "--quiet", "--out", str(out)])
+    code = main(
+        [
+            "design",
+            "--particle",
+            "I",
+            "--target",
+            "k_over_k0@1psi>=0.8",
+            "--target",
+            "k_over_k0@1psi<=1.2",
+            "--verify",
+            "0",
+            "--quiet",
+            "--out",
+            str(out),
+        ]
+    )
     assert code == 0, capsys.readouterr().err
     header = (out / "candidates.csv").read_text().splitlines()[0].split(",")
     assert header.count("predicted:k_over_k0@1psi") == 1
@@ -364,6 +379,7 @@ def test_an_atlas_band_is_never_narrower_than_its_cross_validated_error():
     assert "every band is widened to at least that error" in text
 
 
+@pytest.mark.slow
 def test_design_exits_4_when_no_design_meets_the_targets(tmp_path, capsys):
     """Issue 29: an impossible target printed "closest reachable" and exited 0."""
     out = tmp_path / "d"

@@ -101,6 +101,7 @@ def test_a_tiny_sweep_on_a_local_cluster_equals_local_processes(tmp_path, capsys
     assert not (tmp_path / "bad").exists()
 
 
+@pytest.mark.slow
 def test_the_surrogate_learns_a_smooth_function_and_says_how_well(tmp_path):
     from inflatables.design.surrogate import Surrogate
 

@@ -79,6 +79,7 @@ def test_bad_solver_and_model_options_are_named():
         SpringModel(u_l=-1.0)
 
 
+@pytest.mark.slow
 def test_k_is_proportional_to_size_at_fixed_ratios(paper_particle, coarse_mesh):
     """Same mesh scaled by s, fixed modulus (u_l ~ s^3), plate step ~ s: k(s) = s k(1)."""
     pressures = (0.0, 2.0e-3)
@@ -99,6 +100,7 @@ def test_k_is_proportional_to_size_at_fixed_ratios(paper_particle, coarse_mesh):
     assert np.allclose(np.array(r1) / r0, 1.5, rtol=1e-9)
 
 
+@pytest.mark.slow
 def test_pressure_beyond_the_limit_is_an_error(paper_particle, coarse_mesh):
     # one spring per unique edge on a 2 mm mesh: Y ~ 3 kPa, cannot hold 1 psi
     model = SpringModel(a=0.0, u_l=0.018, construction="unique")  # the literal u_l

@@ -24,6 +24,7 @@ def particle(ratios, **kw) -> TypeII:
                               thickness=20.0 / Rt, **kw)  # fmt: skip
 
 
+@pytest.mark.slow
 def test_label_key_particles_have_the_paper_size():
     for ratios in (A, G, M):
         p = particle(ratios)

@@ -31,7 +31,11 @@ def _step_volume(path) -> float:
 
 
 @pytest.mark.parametrize(
-    "spec", [TypeI.from_ratios(r_over_t=1.0), TypeII()], ids=["type I r/t=1", "type II A"]
+    "spec",
+    [
+        pytest.param(TypeI.from_ratios(r_over_t=1.0), id="type I r/t=1"),
+        pytest.param(TypeII(), id="type II A", marks=pytest.mark.slow),
+    ],
 )
 def test_the_step_solid_is_the_spec_and_the_stl_closes_it(tmp_path, spec):
     """The STEP file read back holds the spec's analytic volume (Pappus) to 1e-9; the STL
@@ -73,8 +77,11 @@ def test_the_inlet_bore_and_the_pillar_channels_remove_their_volume(tmp_path):
         Inlet(7.0).check(disc)
     with pytest.raises(ValueError, match="channel_radius = 4 mm"):
         Inlet(1.0, 2, 4.0).check(disc)
-    with pytest.raises(ValueError, match=r"channels = 0: a type II inlet .* allowed 1 <= "
-                       "channels <= 12"):  # fmt: skip  (issue 29: a bore that reaches nothing)
+    with pytest.raises(
+        ValueError,
+        match=r"channels = 0: a type II inlet .* allowed 1 <= "
+        "channels <= 12",
+    ):  # fmt: skip  (issue 29: a bore that reaches nothing)
         Inlet(1.0).check(disc)
     Inlet(1.0).check(disc, blind=True)  # a mould's pin: the channels are bored afterwards
 

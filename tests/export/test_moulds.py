@@ -14,9 +14,12 @@ from inflatables.geometry.particles import TypeI, TypeII
 PARTS = {"mould_A_shell", "mould_A_core", "mould_B_sleeve_1", "mould_B_sleeve_2", "mould_B_base"}
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize(
-    "spec", [TypeI.from_ratios(r_over_t=1.0), TypeII()], ids=["type I r/t=1", "type II A"]
+    "spec",
+    [
+        pytest.param(TypeI.from_ratios(r_over_t=1.0), id="type I r/t=1"),
+        pytest.param(TypeII(), id="type II A", marks=pytest.mark.slow),
+    ],
 )
 def test_every_part_is_closed_and_the_mould_casts_a_half(tmp_path, spec):
     """Each part's STL is watertight and consistently wound (trimesh and our own check),

@@ -17,6 +17,7 @@ def result():
     return simulate(TypeI(), model, "0,0.25psi", mesh_size=3.0, protocol={"closure": 0.7})
 
 
+@pytest.mark.slow
 def test_first_order_band_at_zero_pressure_is_the_modulus_error(result):
     """At p = 0, k is proportional to C10: std(k0) = k0 std(C10) / C10."""
     band = material_band(result, Uncertainty(standard_errors=(0.003,)))
@@ -27,6 +28,7 @@ def test_first_order_band_at_zero_pressure_is_the_modulus_error(result):
     assert band.radius_high[0] == pytest.approx(band.radius[0])  # no pressure, no growth
 
 
+@pytest.mark.slow
 def test_a_band_is_the_envelope_of_its_ends(result):
     band = material_band(result, Uncertainty(band={"C10": (0.03, 0.06)}))
     k0 = result.curves[0].stiffness[0]

@@ -45,6 +45,7 @@ def test_rough_lattice_on_an_eighth_is_an_eighth_of_the_whole(rng):
     assert full.plate_forces(x)[1] == pytest.approx(full.plate_forces(x)[0], rel=1e-12)
 
 
+@pytest.mark.slow
 def test_spring_network_between_flat_frictional_plates():
     """The network (2 mm mesh, E = 180 kPa) compressed by flat plates with Coulomb
     friction: mu = 0.15 nearly sticks (k0 within 5% of mu = inf; measured 0.314 and

@@ -80,6 +80,7 @@ def test_the_ideal_particle_keeps_its_records_and_cache_keys():
     }  # fmt: skip
 
 
+@pytest.mark.slow
 def test_a_stiff_seam_stiffens_the_particle_and_a_ratio_of_one_changes_nothing():
     """k0 of r/t = 1 (2 mm mesh, one 0.35 mm step, neo-Hookean 30 kPa): a seam of modulus
     ratio 1 is the ideal particle bit for bit; a 2 mm seam of ratio 4 around the equator,

@@ -68,6 +68,7 @@ def test_a_cache_that_is_a_file_is_bad_input(tmp_path, capsys):
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.slow
 def test_a_rerun_keeps_the_users_files_and_replaces_ours(tmp_path):
     data, out = measured_test(tmp_path), tmp_path / "out"
     assert analyze(data, out) == 0

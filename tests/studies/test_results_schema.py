@@ -61,6 +61,7 @@ def test_recorded_results_belong_to_the_current_schema(tmp_path):
         )
 
 
+@pytest.mark.slow
 def test_a_case_under_another_schema_is_recomputed_not_served(tmp_path, monkeypatch):
     case = REFERENCE_CASES["springs"]
     cache = tmp_path / "cache"

@@ -122,6 +122,7 @@ def test_type_ii_paper_study_has_every_labelled_particle():
     assert np.isclose(type_ii_particle("L").thickness, 20 / 6.67)
 
 
+@pytest.mark.slow
 def test_a_case_without_result_is_reported_not_tabulated(tmp_path, monkeypatch, capsys):
     """A case whose minimiser cannot converge (iteration limit 1) is listed in failed.csv
     with its reason and exit code 3; the other case is tabulated."""
@@ -182,6 +183,7 @@ def test_type_ii_report_with_measured_curves(tmp_path, monkeypatch):
     assert not (tmp_path / "bad").exists()
 
 
+@pytest.mark.slow
 def test_retry_failed_recomputes_only_the_cached_failures(tmp_path):
     from inflatables.solvers import SolverOptions
     from inflatables.studies.runner import in_cache
@@ -282,6 +284,7 @@ class _RecordingPool(ProcessPoolExecutor):
         return super().submit(fn, task, *args, **kwargs)
 
 
+@pytest.mark.slow
 def test_an_executor_gets_the_longest_cases_first(tmp_path):
     """The cases go to the workers longest first (by their estimate), so the last to end
     are short; the results come back in the study's order."""

@@ -61,6 +61,7 @@ def test_report_figures_and_tables_are_written(quick_run):
     assert read_csv(out / "failed.csv") == []
 
 
+@pytest.mark.slow
 def test_quick_physics(quick_run):
     """The regression value of k0 (neo-Hookean, r/t = 0, 2 mm mesh: 0.3024 N/mm, the 2 mm
     row of the convergence table in docs/model.md), the signs of dk/dp the paper reports,
@@ -87,6 +88,7 @@ def test_quick_physics(quick_run):
     assert np.ptp(end) < 0.01
 
 
+@pytest.mark.slow
 def test_agreement_table(quick_run):
     if not DATA.exists():
         pytest.skip(f"reference data not found at {DATA} (clone with ../shared beside it)")

@@ -33,6 +33,7 @@ def _terms(mesh, x):
     }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "name", ["springs a=0 per-tet", "springs a=0.33 unique", "springs a=1", "pressure",
              "rough plates"]
@@ -68,6 +69,7 @@ def test_total_sums_terms(coarse_mesh, rng):
     assert np.allclose(h, sum(t.hessian(x).toarray() for t in terms.values()))
 
 
+@pytest.mark.slow
 def test_definite_hessians_are_positive_semidefinite(coarse_mesh, rng):
     x = _deformed(coarse_mesh, rng, amplitude=0.3)
     for term in (spring_network(coarse_mesh, a=0.0), _plates_in_contact(coarse_mesh, x)):

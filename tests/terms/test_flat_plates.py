@@ -50,6 +50,7 @@ def test_coulomb_friction_sticks_then_slips_with_history(p2_block):
     assert 0 < back < forces[-1]
 
 
+@pytest.mark.slow
 def test_the_lag_coupling_completes_the_tangent_of_the_following_friction(p2_block, rng):
     """With the slip limit taken at x itself (relagged(x)), the gradient's derivative is
     the lagged Hessian plus lag_coupling: checked against central differences of

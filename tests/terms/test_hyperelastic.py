@@ -16,15 +16,19 @@ from inflatables.solvers import newton_minimize
 from inflatables.terms.hyperelastic import hyperelastic
 from inflatables.terms.pressure import PressureLoad, cavity_volume
 
-LAWS = [
+MATERIALS = [
     Material("neo-hookean", (0.03,)),
     Material("mooney-rivlin", (0.02, 0.01)),
     Material("yeoh", (0.0145, 0.0001, 0.00005)),
 ]
+# Each law's kernel compiles on first use (seconds): Mooney-Rivlin's checks run with the slow ones.
+LAWS = [
+    pytest.param(m, id=m.law, marks=[pytest.mark.slow] if m.law == "mooney-rivlin" else [])
+    for m in MATERIALS
+]
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("material", LAWS, ids=lambda m: m.law)
+@pytest.mark.parametrize("material", LAWS)
 def test_hyperelastic_gradient_and_hessian(p2_block, rng, material):
     term = hyperelastic(p2_block, Material(material.law, material.constants, kappa_ratio=10))
     x = p2_block.nodes * [1.1, 0.95, 1.02] + 0.01 * rng.standard_normal(p2_block.nodes.shape)
@@ -38,7 +42,7 @@ def test_hyperelastic_gradient_and_hessian(p2_block, rng, material):
     assert np.abs(h[:, dofs].toarray() - h_fd[:, dofs]).max() < 1e-6 * abs(h).max()
 
 
-@pytest.mark.parametrize("material", LAWS, ids=lambda m: m.law)
+@pytest.mark.parametrize("material", LAWS)
 def test_uniaxial_nominal_stress_matches_the_closed_form(p2_block, material):
     """Block [0, 2]^3 mm, symmetry planes held, top face stretched; lateral faces free."""
     side = 2.0
@@ -71,7 +75,7 @@ def test_thick_sphere_inflation_matches_the_closed_form():
 @pytest.mark.slow
 @pytest.mark.parametrize(
     "material",
-    [LAWS[2], Material("ogden", (0.02, 2.0, 0.005, -1.5))],
+    [MATERIALS[2], Material("ogden", (0.02, 2.0, 0.005, -1.5))],
     ids=lambda m: m.law,
 )
 def test_a_heterogeneous_modulus_keeps_gradient_and_hessian_exact(p2_block, rng, material):
@@ -94,7 +98,7 @@ def test_a_heterogeneous_modulus_keeps_gradient_and_hessian_exact(p2_block, rng,
 def test_a_uniform_modulus_scale_scales_energy_gradient_and_hessian(p2_block, rng):
     """s_e = 2.5 everywhere is the material with every modulus x 2.5; s_e = 1 is the
     homogeneous term, bit for bit."""
-    material = LAWS[1]
+    material = MATERIALS[1]
     x = p2_block.nodes * [1.05, 0.97, 1.01] + 0.01 * rng.standard_normal(p2_block.nodes.shape)
     plain = hyperelastic(p2_block, material)
     ones = hyperelastic(p2_block, material, modulus_scale=np.ones(p2_block.tets.shape[0]))
@@ -112,7 +116,7 @@ def test_a_uniform_modulus_scale_scales_energy_gradient_and_hessian(p2_block, rn
         hyperelastic(p2_block, material, modulus_scale=np.zeros(p2_block.tets.shape[0]))
 
 
-@pytest.mark.parametrize("material", LAWS[::2], ids=lambda m: m.law)
+@pytest.mark.parametrize("material", MATERIALS[::2], ids=lambda m: m.law)
 def test_the_i1_kernel_gives_the_general_kernels_blocks(p2_block, rng, material):
     """Laws of I1bar alone (neo-Hookean, Yeoh) take their own Hessian kernel (no tangent
     formed); its blocks are the general kernel's to round-off, heterogeneous moduli too."""
@@ -130,7 +134,7 @@ def test_the_i1_kernel_gives_the_general_kernels_blocks(p2_block, rng, material)
     assert np.allclose(fast.dilatations(x)[1], general.dilatations(x)[1], rtol=1e-13, atol=0)
 
 
-@pytest.mark.parametrize("material", LAWS[::2], ids=lambda m: m.law)
+@pytest.mark.parametrize("material", MATERIALS[::2], ids=lambda m: m.law)
 def test_an_inverted_element_has_no_energy_in_either_kernel(p2_block, material):
     """J < 0 at a point: the energy is NaN (a line search rejects the step), fused or not."""
     fast = hyperelastic(p2_block, material)

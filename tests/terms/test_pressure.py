@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from helpers import finite_difference_gradient, finite_difference_hessian
 from inflatables.geometry.meshing import mesh_particle
@@ -10,6 +11,7 @@ from inflatables.geometry.particles import TypeI
 from inflatables.terms.pressure import cavity_volume
 
 
+@pytest.mark.slow
 def test_quadratic_cavity_volume_and_its_derivatives(rng):
     spec = TypeI.from_ratios(r_over_t=2.0)
     eighth = mesh_particle(spec, 1.0, order=2, symmetry="eighth")

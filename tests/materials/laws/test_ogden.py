@@ -52,6 +52,7 @@ def test_ogden_gradient_and_hessian(p2_block, rng):
     assert np.abs(h[:, dofs].toarray() - h_fd[:, dofs]).max() < 1e-6 * abs(h).max()
 
 
+@pytest.mark.slow
 def test_one_term_with_alpha_2_is_neo_hookean(p2_block, rng):
     """W = (mu/2)(I1bar - 3) either way: energy, gradient and Hessian agree to round-off,
     also at the undeformed state, where all three stretches are equal (forces relative to
@@ -69,6 +70,7 @@ def test_one_term_with_alpha_2_is_neo_hookean(p2_block, rng):
         assert np.abs(h1 - h2).max() < 1e-12 * np.abs(h2).max()
 
 
+@pytest.mark.slow
 def test_uniaxial_nominal_stress_matches_the_closed_form(p2_block):
     """Block [0, 2]^3 mm, symmetry planes held, top face stretched; lateral faces free."""
     material = Material("ogden", THREE_TERMS)
