@@ -14,7 +14,7 @@ from inflatables.experiment.curve import run_curve
 from inflatables.experiment.protocol import Inflated, PressureLimitError, Protocol, SolverStats
 from inflatables.experiment.schedule import Compressions
 from inflatables.experiment.setup import experiment
-from inflatables.experiment.steps import compress, inflate
+from inflatables.experiment.steps import CompressionStep, InflationStep, compress, inflate
 from inflatables.geometry.meshing import mesh_particle
 from inflatables.geometry.particles import TypeI
 from inflatables.models.continuum import ContinuumModel
@@ -201,6 +201,36 @@ def test_k0_does_not_depend_on_the_other_pressures_nor_on_jobs(tmp_path, mesh_si
         runs = [("0,0.2psi", 1), ("0,0.2psi", 2)]
     results = [_k0(tmp_path, f"run{i}", p, j, mesh_size) for i, (p, j) in enumerate(runs)]
     assert all(r == results[0] for r in results), results  # identical to the last digit
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_the_job_hands_each_pressure_to_its_callback_in_order(paper_particle, coarse_mesh, jobs):
+    """The callback sees each pressure's record once, in order of pressure, and they are
+    the curve's records (the spring network: a curve in a second)."""
+    seen = []
+    pressures = tuple(kpa_to_mpa(p) for p in (0.0, 2.0, 4.0))
+    curve = run_curve(paper_particle, SpringModel(a=0.0), coarse_mesh, Protocol(pressures),
+                      jobs=jobs, callback=seen.append)  # fmt: skip
+    assert [r.pressure for r in seen] == list(pressures)
+    assert all(a is b for a, b in zip(seen, curve.records, strict=True))
+
+
+def test_the_steps_yield_one_equilibrium_at_a_time(paper_particle, coarse_mesh):
+    """A step is a ramp: the inflation yields each pressure as it is reached (a consumer
+    may stop after the first), the compression each of the protocol's closures; run to the
+    end they are :func:`inflate` and :func:`compress`, to the bit."""
+    model = SpringModel(a=0.0)
+    exp = experiment(paper_particle, model, coarse_mesh, Protocol((0.0, kpa_to_mpa(3.0))))
+    stats = SolverStats()
+    first = next(iter(InflationStep(exp).generate(exp.factoriser(), stats)))
+    assert first.pressure == 0.0 and stats.equilibria == 1
+    states = inflate(exp, exp.factoriser(), SolverStats(), lambda n: None)
+    assert np.array_equal(first.x, states[0].x)
+    closed = list(CompressionStep(exp, states[1].pressure, states[1].x).generate(SolverStats()))
+    assert [c.closure for c in closed] == list(exp.closures)
+    sweep = compress(exp, states[1].pressure, states[1].x)
+    assert np.array_equal(sweep.forces, [0.0, *(c.force for c in closed)])
+    assert np.all(np.diff(sweep.forces) >= 0) and sweep.forces[-1] > 0  # harder as they close
 
 
 @pytest.mark.slow

@@ -1,7 +1,9 @@
-"""One curve: the protocol run on one mesh (:func:`run_curve`: inflate at every
-pressure, compress each inflated state on the schedule of :mod:`inflatables.experiment.
-schedule`, fit and record), and the record of one pressure (:func:`record`: k from the
-force-closure curve, R, H, V and the top strains).
+"""One curve: the protocol run on one mesh as a job (:class:`CurveJob`: the inflation
+step, and at each pressure it reaches a compression step on the schedule of
+:mod:`inflatables.experiment.schedule`, each pressure handed to a callback as soon as its
+sweep is done), the record of one pressure (:func:`record`: k from the force-closure
+curve, R, H, V and the top strains) and :func:`run_curve`, the job with :func:`record` as
+its callback.
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ from .protocol import (
 )
 from .schedule import Compressions
 from .setup import Experiment, experiment
-from .steps import inflate
+from .steps import InflationStep
 
 
 def record(exp: Experiment, inflated: Inflated, sweep: CompressionSweep) -> PressureRecord:
@@ -63,6 +65,55 @@ def record(exp: Experiment, inflated: Inflated, sweep: CompressionSweep) -> Pres
     )
 
 
+class CurveJob:
+    """The steps of one curve, run in order (FElupe's ``Job(steps, callback)`` pattern):
+    the inflation step (:class:`~inflatables.experiment.steps.InflationStep`) and, at each
+    pressure it reaches, a compression step (:class:`~inflatables.experiment.steps.
+    CompressionStep`), scheduled by :class:`~inflatables.experiment.schedule.Compressions`
+    over ``jobs`` processes. ``progress(n)`` is called with the number of equilibria just
+    finished.
+    """
+
+    def __init__(self, exp: Experiment, jobs: int,
+                 progress: Callable[[int], None] | None = None):  # fmt: skip
+        if not (isinstance(jobs, int) and jobs >= 1):
+            raise ValueError(f"jobs = {jobs!r}: must be an integer >= 1")
+        self.exp, self.jobs, self.progress = exp, jobs, progress
+        self.stats = SolverStats()
+        self.limit: dict | None = None
+
+    def _tick(self, n: int) -> None:
+        if self.progress is not None:
+            self.progress(n)
+
+    def evaluate(self, callback: Callable[[Inflated, CompressionSweep], None],
+                 up_to_limit: bool = False) -> None:  # fmt: skip
+        """Run the steps; ``callback(state, sweep)`` with each pressure's inflated state
+        and compression sweep, in order of pressure, as soon as the sweep is done.
+
+        A pressure the particle cannot hold raises :class:`PressureLimitError`; with
+        ``up_to_limit`` the job instead ends at the highest pressure held (if at least two
+        are), the limit kept in :attr:`limit`. The solver counts of every step are summed
+        in :attr:`stats`.
+        """
+        exp, linear = self.exp, self.exp.factoriser()
+        inflated: list[Inflated] = []
+        with Compressions(exp, self.jobs, self._tick) as compressions:
+            try:
+                for state in InflationStep(exp).generate(linear, self.stats):
+                    inflated.append(state)
+                    self._tick(1)
+                    compressions.submit(state)
+            except PressureLimitError as exc:
+                if not (up_to_limit and len(inflated) >= 2):
+                    raise
+                self.limit = {"message": str(exc), "held_kPa": exc.held_kpa}
+            compressions.inflated()
+            for state, sweep in zip(inflated, compressions.results(), strict=True):
+                self.stats.merge(sweep.stats)
+                callback(state, sweep)
+
+
 def run_curve(
     spec: ParticleSpec,
     model: ParticleModel,
@@ -73,14 +124,16 @@ def run_curve(
     jobs: int | None = None,
     built: BuiltModel | None = None,
     up_to_limit: bool = False,
+    callback: Callable[[PressureRecord], None] | None = None,
 ) -> Curve:
     """Run the protocol on one mesh (``built``: the model already built on it).
 
     The inflation sweep is sequential (each pressure starts from the previous inflated
     state); the compression sweeps at different pressures are independent and run in
     ``jobs`` processes when ``jobs > 1`` (None: min(cores, 4)), each started as soon as
-    its inflated state is reached (:class:`Compressions`). ``progress(n)`` is called with
-    the number of equilibria just finished.
+    its inflated state is reached (:class:`CurveJob`). ``progress(n)`` is called with
+    the number of equilibria just finished, ``callback(record)`` with each pressure's
+    :class:`PressureRecord` (in order of pressure) as soon as it is complete.
 
     A pressure the particle cannot hold raises :class:`PressureLimitError`; with
     ``up_to_limit`` the curve instead ends at the highest pressure held (if at least two
@@ -92,45 +145,29 @@ def run_curve(
     if not (isinstance(jobs, int) and jobs >= 1):
         raise ValueError(f"jobs = {jobs!r}: must be an integer >= 1")
     exp = experiment(spec, model, mesh, protocol, solver, built)
+    records: list[PressureRecord] = []
+
+    def recorded(state: Inflated, sweep: CompressionSweep) -> None:
+        records.append(record(exp, state, sweep))
+        if callback is not None:
+            callback(records[-1])
+
+    job = CurveJob(exp, jobs, progress)
+    job.evaluate(recorded, up_to_limit)
     built, solve = exp.built, exp.solve
-    linear = exp.factoriser()
-    stats = SolverStats()
-
-    def tick(n: int) -> None:
-        if progress is not None:
-            progress(n)
-
-    inflated: list[Inflated] = []
-    limit = None
-    with Compressions(exp, jobs, tick) as compressions:
-
-        def reached(state: Inflated) -> None:
-            inflated.append(state)
-            compressions.submit(state)
-
-        try:
-            inflate(exp, linear, stats, tick, reached)
-        except PressureLimitError as exc:
-            if not (up_to_limit and len(inflated) >= 2):
-                raise
-            limit = {"message": str(exc), "held_kPa": exc.held_kpa}
-        compressions.inflated()
-        sweeps = compressions.results()
-    for sweep in sweeps:
-        stats.merge(sweep.stats)
     summary = built.summary()
     return Curve(
         seed=int(mesh.info.get("seed", 0)),
         mesh_counts={**mesh.counts(), "springs": summary.get("springs")},
         model_summary=summary,
         model_line=built.summary_line(),
-        records=tuple(record(exp, s, w) for s, w in zip(inflated, sweeps, strict=True)),
+        records=tuple(records),
         wall_time=time.perf_counter() - start,
         solver_stats={
-            **stats.as_dict(),
+            **job.stats.as_dict(),
             "force_tol_N": solve.force_tol,
             "method": solve.method,
             "jobs": jobs,
         },  # fmt: skip
-        limit=limit,
+        limit=job.limit,
     )

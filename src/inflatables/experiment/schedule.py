@@ -11,6 +11,7 @@ import multiprocessing
 import multiprocessing.pool
 import threading
 import time
+from collections.abc import Iterator
 
 import numpy as np
 
@@ -148,20 +149,19 @@ class Compressions:
             self.inflating = False
             self._hand_out()
 
-    def results(self) -> list[CompressionSweep]:
-        """The sweeps of every submitted state, in order (waits that see Ctrl-C and
-        SIGTERM, :mod:`inflatables.interrupts`)."""
+    def results(self) -> Iterator[CompressionSweep]:
+        """The sweeps of every submitted state, in order, each as soon as it is done (waits
+        that see Ctrl-C and SIGTERM, :mod:`inflatables.interrupts`)."""
         if not self.parallel:
-            sweeps = []
             for _, p, x in self.tasks:
-                sweeps.append(compress(self.exp, p, x))
+                sweep = compress(self.exp, p, x)
                 self.tick(len(self.exp.closures))
-            return sweeps
-        sweeps = []
+                yield sweep
+            return
         for i in range(len(self.tasks)):
             while i not in self.pending:  # not handed out yet: a worker frees up for it
                 interrupts.check()
                 time.sleep(interrupts.POLL)
-            sweeps.append(interrupts.wait(self.pending[i])[1])
+            sweep = interrupts.wait(self.pending[i])[1]
             self.tick(len(self.exp.closures))
-        return sweeps
+            yield sweep
