@@ -58,7 +58,7 @@ class Estimate:
 #: measured on 2 cores: the 2 mm Yeoh curve 23.9 s cold against 6.7 s warm, the springs
 #: quickstart 11.5 s against 6.4 s), by element order (2: continuum, 1: springs), and the
 #: kernel module whose cached index tells whether they are compiled.
-COMPILE = {2: (17.0, "terms", "hyperelastic"), 1: (5.0, "terms", "springs")}
+COMPILE = {2: (17.0, "terms/hyperelastic", "polynomial"), 1: (5.0, "terms", "springs")}
 
 
 def compile_seconds(order: int) -> float:
