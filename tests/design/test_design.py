@@ -22,8 +22,8 @@ from inflatables.design.problem import (
 from inflatables.design.search import search
 from inflatables.design.space import DesignSpace
 from inflatables.design.surrogate import Surrogate
-from inflatables.design.targets import DesignError, parse_target
-from inflatables.design.verify import design, with_design
+from inflatables.design.targets import QUANTITIES, DesignError, DesignTarget, parse_target
+from inflatables.design.verify import design, verified_values, with_design
 from inflatables.studies.result import CaseResult
 from inflatables.units import psi_to_kpa
 
@@ -116,6 +116,35 @@ def _known_surrogate() -> Surrogate:
         values[f"R_over_R0@{at:g}"] = 1 + 0.01 * x[:, 2] * at / PSI
     info = {"particle": "I", "model": {}, "mesh_per_t": 1.0}
     return Surrogate(space.bounds, x, values, info).fit()
+
+
+@pytest.fixture(scope="module")
+def known_surrogate():
+    return _known_surrogate()
+
+
+@pytest.mark.parametrize("quantity", sorted(QUANTITIES))
+def test_every_quantity_is_predicted_and_verified_as_it_is_defined(quantity, known_surrogate):
+    """A quantity of QUANTITIES is predicted (from the known function) and measured by a
+    verification (from a result of known numbers); one missing in either is an error."""
+    s = known_surrogate
+    at = PSI if QUANTITIES[quantity][0] else None
+    target = parse_target(f"{quantity}{'@1psi' if at else ''}>=0")
+    x, t = np.array([[1.0, 5.0, 4.0]]), np.array([2.0])  # r/t, R/t, H/t; t in mm
+    k0t, kk0, rr0 = 0.03 * 5.0 / 2.0, 1 + 0.1 - 0.1, 1 + 0.04
+    expected = {"k0_N_per_mm": k0t * 2.0, "k0_over_t_N_per_mm2": k0t, "k_over_k0": kk0,
+                "R_over_R0": rr0, "k_N_per_mm": k0t * 2.0 * kk0, "R_mm": rr0 * 10.0}  # fmt: skip
+    mean, _ = Problem(s, "I", [target]).predict(target, x, t)
+    assert mean[0] == pytest.approx(expected[quantity], rel=2e-3)
+    result = CaseResult(inputs={"particle": {"thickness_mm": 2.0}}, table={
+        "pressure_kPa": [0.0, PSI], "k_N_per_mm": [0.3, 0.33], "radius_mm": [10.0, 10.4]})
+    measured = {"k0_N_per_mm": 0.3, "k0_over_t_N_per_mm2": 0.15, "k_over_k0": 1.1,
+                "R_over_R0": 1.04, "k_N_per_mm": 0.33, "R_mm": 10.4}  # fmt: skip
+    problem = Problem(s, "I", [target])
+    assert verified_values(problem, result)[target.key] == pytest.approx(measured[quantity])
+    unknown = DesignTarget("k_squared", target.pressure_kpa, 0.0, math.inf, "k_squared>=0")
+    with pytest.raises(ValueError, match="k_squared"):
+        problem.predict(unknown, x, t)
 
 
 def true_k_over_k0(ratios, p_kpa):

@@ -285,7 +285,7 @@ def _write_common(tmp: Path, study: Study, args, run: StudyRun, report, cache: P
         "cases": f"{len(run.results)} ({sum(run.cached)} from the cache {cache}, "
         f"{len(run.results) - sum(run.cached)} computed, {len(failed)} without a result)",
         "wall time of this run": f"{wall:.1f} s",
-        "sum of the case wall times": f"{sum(r['wall_time_s'] for r in run.results):.1f} s",
+        "sum of the case wall times": f"{sum(r.wall_time_s or 0.0 for r in run.results):.1f} s",
         "experiments": args.experiments or "not given (no measurements to compare with)",
     }
     sections = ([Section("Cases without a result", tables=[("failed.csv", failures)])]

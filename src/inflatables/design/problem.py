@@ -277,6 +277,9 @@ class Problem:
             r, r_s = self._at("k_over_k0", target.pressure_kpa, x)
             mean = k0t * t * r
             return mean, np.abs(mean) * np.hypot(k0t_s / k0t, r_s / np.where(r != 0, r, 1))
+        if q not in ("k_over_k0", "R_over_R0", "R_mm"):
+            raise ValueError(f"quantity {q!r}: the problem has no prediction of it (add it to "
+                             "Problem.predict beside its entry in targets.QUANTITIES)")  # fmt: skip
         base = "k_over_k0" if q == "k_over_k0" else "R_over_R0"
         mean, std = self._at(base, target.pressure_kpa, x)
         if q == "R_mm":

@@ -52,14 +52,19 @@ def verified_values(problem: Problem, result: CaseResult) -> dict[str, float]:
     for target in problem.targets:
         q, at = target.quantity, target.pressure_kpa
         if at is None:
-            out[target.key] = float(k[0] if q == "k0_N_per_mm" else k[0] / t)
-            continue
-        i = np.flatnonzero(np.isclose(p, at, rtol=1e-5, atol=1e-12))
-        if i.size == 0:
-            continue  # not held
-        j = int(i[0])
-        out[target.key] = float({"k_over_k0": k[j] / k[0], "R_over_R0": radius[j] / radius[0],
-                                 "k_N_per_mm": k[j], "R_mm": radius[j]}[q])  # fmt: skip
+            j = 0
+        else:
+            i = np.flatnonzero(np.isclose(p, at, rtol=1e-5, atol=1e-12))
+            if i.size == 0:
+                continue  # not held
+            j = int(i[0])
+        measured = {"k0_N_per_mm": k[0], "k0_over_t_N_per_mm2": k[0] / t,
+                    "k_over_k0": k[j] / k[0], "R_over_R0": radius[j] / radius[0],
+                    "k_N_per_mm": k[j], "R_mm": radius[j]}  # fmt: skip
+        if q not in measured:
+            raise ValueError(f"quantity {q!r}: a verification does not measure it (add it to "
+                             "verify.verified_values beside targets.QUANTITIES)")  # fmt: skip
+        out[target.key] = float(measured[q])
     return out
 
 
