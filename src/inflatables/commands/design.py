@@ -30,7 +30,7 @@ from pathlib import Path
 from ..design.atlas import atlas_warning, load_atlas, shipped_atlas
 from ..design.problem import MouldLimits, Problem, parse_fixes
 from ..design.space import parse_bounds
-from ..design.targets import DesignError, parse_target
+from ..design.targets import QUANTITIES, DesignError, parse_target
 from ..design.verify import design, predicted_meets
 from ..output.files import write_table
 from ..output.folder import OutputError, OutputWriteError, check_cache_folder, reserve
@@ -160,8 +160,7 @@ def _describe(problem: Problem, c) -> str:
     lengths = ", ".join(f"{k[:-3]} = {v:.3g} mm" for k, v in c.lengths().items())
     parts = []
     for t in problem.targets:
-        unit = {"k0_N_per_mm": " N/mm", "k_N_per_mm": " N/mm", "R_mm": " mm",
-                "k0_over_t_N_per_mm2": " N/mm^2"}.get(t.quantity, "")  # fmt: skip
+        unit = f" {QUANTITIES[t.quantity][1]}".rstrip()  # "" for a ratio
         text = f"{t.key} {c.predicted[t.key]:.4g} +- {c.predicted_std[t.key]:.2g}{unit}"
         if c.verified:
             text += f" (full model {c.verified[t.key]:.4g}{unit})"
