@@ -176,11 +176,14 @@ def test_a_late_write_failure_keeps_the_results_and_says_where(tmp_path, monkeyp
         raise OSError(errno.ENOSPC, "No space left on device")
 
     monkeypatch.setattr(output_folder.Reservation, "_publish", disk_full)
+    monkeypatch.setenv("TMPDIR", str(tmp_path))  # the rescue goes to the temporary folder
+    monkeypatch.setattr(output_folder.tempfile, "tempdir", None)
     code = analyze(measured_test(tmp_path), tmp_path / "out")
     err = capsys.readouterr().err
     assert code == 3 and "No space left" in err and "written to" in err
     rescued = Path(err.split("written to ")[1].split(" instead")[0])
     assert (rescued / "summary.csv").exists() and (rescued / "tests.csv").exists()
+    assert rescued.parent == tmp_path  # in the temporary folder (here the test's own)
     assert not (tmp_path / "out").exists()
 
 
