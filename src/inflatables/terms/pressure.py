@@ -58,7 +58,8 @@ def _linear_volume_gradient(faces, x):
             a, b, c = faces[f, corner], faces[f, (corner + 1) % 3], faces[f, (corner + 2) % 3]
             _cross(x[b], x[c], v)
             if corner == 0:
-                bc[f] = v
+                for i in range(3):  # by element: a row assignment costs Numba 2.4 s to compile
+                    bc[f, i] = v[i]
             for i in range(3):
                 grad[a, i] += v[i] / 6.0
     return bc, grad
