@@ -51,7 +51,7 @@ def test_the_estimate_says_when_the_kernels_must_be_compiled_first(tmp_path, mon
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
     assert compile_seconds(2) == COMPILE[2][0] and compile_seconds(1) == COMPILE[1][0]
     text = estimate(TypeI(), 2, 2.0, 3, 6).text()
-    assert "plus about 17 s to compile the kernels (the first run after installing" in text
+    assert "plus about 8 s to compile the kernels (the first run after installing" in text
     kept = tmp_path / "terms_0123"
     kept.mkdir()
     (kept / "polynomial.i1_hessian-70.py311.nbi").write_bytes(b"")

@@ -55,11 +55,12 @@ class Estimate:
 
 
 #: Numba compiling a model's kernels on a cold cache (s; the first run after installing,
-#: measured on 2 cores: the 2 mm Yeoh curve 23.9 s cold against 6.7 s warm, the springs
-#: quickstart 8.9-10.0 s against 7.1-8.4 s since the cavity volume's kernel compiles in
-#: 0.6 s instead of 3), by element order (2: continuum, 1: springs), and the kernel module
-#: whose cached index tells whether they are compiled.
-COMPILE = {2: (17.0, "terms/hyperelastic", "polynomial"), 1: (2.0, "terms", "springs")}
+#: measured on 2 cores: the 2 mm Yeoh curve 15.6-15.9 s cold against 7.5-7.6 s warm since
+#: the kernels run in one thread, the springs quickstart 8.9-10.0 s against 7.1-8.4 s since
+#: the cavity volume's kernel compiles in 0.6 s instead of 3), by element order (2:
+#: continuum, 1: springs), and the kernel module whose cached index tells whether they are
+#: compiled.
+COMPILE = {2: (8.0, "terms/hyperelastic", "polynomial"), 1: (2.0, "terms", "springs")}
 
 
 def compile_seconds(order: int) -> float:

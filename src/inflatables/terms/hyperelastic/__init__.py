@@ -29,8 +29,11 @@ A law that is a polynomial of I1bar alone (its ``i1_series``: neo-Hookean, Yeoh,
 paper's and the default reading) skips the stages: its coefficients go into fused
 kernels that evaluate the law at each point themselves (:func:`.polynomial.i1_energy_gradient`;
 :func:`.polynomial.i1_blocks`, which never forms the tangent: outer products of F dN_a and
-F^-T dN_a), with no intermediate arrays and no allocation per point. The kernels and the
-kinematic stages run the elements in parallel threads (numba ``prange``).
+F^-T dN_a), with no intermediate arrays and no allocation per point. The kernels loop
+over the elements in one thread: a curve's sweeps run in parallel processes instead
+(:mod:`inflatables.experiment.schedule`), and numba's ``parallel=True`` cost 8 s of the
+first run's compiling for no gain (the 1 mm Yeoh curve with ``--jobs 1`` on 2 cores:
+52.0-52.4 s in one thread, 59.1-63.6 s with ``prange``, every k the same to the bit).
 
 Each element's energy may be scaled by a modulus factor s_e (``modulus_scale``: a seam
 or a glued patch of :mod:`inflatables.models.fabrication`); its volumetric part then uses

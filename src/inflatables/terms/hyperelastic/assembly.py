@@ -52,13 +52,13 @@ def energy_gradient(cells, dn, wq, vol, scale, kappa, w, pp, jq, gq, n_nodes):
     return energy, grad, thetas, rates
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True)
 def dilatations(x, cells, dn, wq, vol):
     """theta_e = (1/V_e) sum_q w_q J_q (M,) and d theta_e / d x_a = (1/V_e) sum_q w_q J_q
     G_q dN_a (M, n, 3)."""
     n_cells, n_q, n_nodes = dn.shape[0], dn.shape[1], dn.shape[2]
     theta, rates = np.zeros(n_cells), np.zeros((n_cells, n_nodes, 3))
-    for e in numba.prange(n_cells):
+    for e in range(n_cells):
         f, g = np.empty((3, 3)), np.empty((3, 3))
         for q in range(n_q):
             gradient_at(x, cells, dn, e, q, f)
@@ -74,13 +74,13 @@ def dilatations(x, cells, dn, wq, vol):
     return theta, rates
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True)
 def dilatation_curvature(x, cells, dn, wq, weights, pa, pb):
     """Upper-triangle pair blocks (M, P, 3, 3) of weights_e d2(V_e theta_e)/dx dx =
     weights_e sum_q w_q J_q (g_a g_b^T - g_b g_a^T)_{ik}, g_a = G_q dN_a."""
     n_cells, n_q, n_nodes = dn.shape[0], dn.shape[1], dn.shape[2]
     out = np.zeros((n_cells, pa.shape[0], 3, 3))
-    for e in numba.prange(n_cells):
+    for e in range(n_cells):
         if weights[e] == 0.0:
             continue
         f, g = np.empty((3, 3)), np.empty((3, 3))

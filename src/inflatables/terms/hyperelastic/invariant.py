@@ -57,13 +57,13 @@ def invariant_point(f, w1, w2, w11, w12, w22, tangent):
     return p, tan, j, g
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True)
 def invariant_fields(x, cells, dn, w1, w2, w11, w12, w22):
     """P (M, Q, 3, 3), J (M, Q), G (M, Q, 3, 3) of a law of the invariants."""
     n_cells, n_q = dn.shape[0], dn.shape[1]
     pp = np.empty((n_cells, n_q, 3, 3))
     jj, gg = np.empty((n_cells, n_q)), np.empty((n_cells, n_q, 3, 3))
-    for e in numba.prange(n_cells):
+    for e in range(n_cells):
         f = np.empty((3, 3))
         for q in range(n_q):
             gradient_at(x, cells, dn, e, q, f)
@@ -74,13 +74,13 @@ def invariant_fields(x, cells, dn, w1, w2, w11, w12, w22):
     return pp, jj, gg
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True)
 def invariant_hessian(x, cells, dn, wq, vol, scale, kappa, w1, w2, w11, w12, w22, pa, pb, chunks):
     """Upper-triangle pair blocks (M, P, 3, 3) of a law of the invariants."""
     n_cells, n_q = dn.shape[0], dn.shape[1]
     out = np.empty((n_cells, pa.shape[0], 3, 3))
     n_chunks = min(n_cells, chunks)
-    for c in numba.prange(n_chunks):  # scratch once per chunk of elements
+    for c in range(n_chunks):  # scratch once per chunk of elements
         f = np.empty((3, 3))
         tan = np.empty((n_q, 3, 3, 3, 3))
         jv = np.empty(n_q)

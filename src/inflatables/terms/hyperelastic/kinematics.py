@@ -66,12 +66,12 @@ def gradient_at(x, cells, dn, e, q, f):
                 f[i, jj] += xa[i] * dn[e, q, a, jj]
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True)
 def invariants(x, cells, dn):
-    """I1bar, I2bar (M, Q) at every quadrature point (elements in parallel threads)."""
+    """I1bar, I2bar (M, Q) at every quadrature point."""
     n_cells, n_q = dn.shape[0], dn.shape[1]
     i1b, i2b = np.empty((n_cells, n_q)), np.empty((n_cells, n_q))
-    for e in numba.prange(n_cells):
+    for e in range(n_cells):
         f = np.empty((3, 3))
         for q in range(n_q):
             gradient_at(x, cells, dn, e, q, f)
@@ -81,14 +81,14 @@ def invariants(x, cells, dn):
     return i1b, i2b
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True)
 def principal(x, cells, dn):
     """Isochoric principal stretches (M, Q, 3) and the eigenvectors of Cbar (M, Q, 3, 3),
     as columns. An inverted point (J <= 0) gets NaN stretches, so that its energy is NaN
     and a line search rejects the step, as with the invariant laws."""
     n_cells, n_q = dn.shape[0], dn.shape[1]
     lam, vec = np.empty((n_cells, n_q, 3)), np.empty((n_cells, n_q, 3, 3))
-    for e in numba.prange(n_cells):
+    for e in range(n_cells):
         f = np.empty((3, 3))
         for q in range(n_q):
             gradient_at(x, cells, dn, e, q, f)

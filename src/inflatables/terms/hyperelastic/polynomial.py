@@ -26,16 +26,16 @@ def power_terms(series, d):
     return w, w1, w11
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True)
 def i1_energy_gradient(x, cells, dn, wq, vol, scale, kappa, series, n_nodes):
     """As :func:`energy_gradient` for a polynomial of I1bar alone, with the law and the
-    kinematics fused (P = W_1 J^(-2/3) (2 F - 2/3 I1 F^-T)); elements in parallel threads,
-    then one serial scatter of their gradients."""
+    kinematics fused (P = W_1 J^(-2/3) (2 F - 2/3 I1 F^-T)); each element's gradient
+    first, then one scatter of them all."""
     n_cells, n_q, n_nodes_e = dn.shape[0], dn.shape[1], dn.shape[2]
     energies, thetas = np.empty(n_cells), np.empty(n_cells)
     rates = np.empty((n_cells, n_nodes_e, 3))
     ges = np.empty((n_cells, n_nodes_e, 3))
-    for e in numba.prange(n_cells):
+    for e in range(n_cells):
         f, g = np.empty((3, 3)), np.empty((3, 3))
         ge, dtheta = ges[e], rates[e]
         ge[:] = 0.0
@@ -154,13 +154,13 @@ def i1_blocks(x, cells, dn, wq, vol, scale, kappa, series, e, sc, pa, pb, out):
                 out[p, i, i] += cdot[q] * dot
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True)
 def i1_hessian(x, cells, dn, wq, vol, scale, kappa, series, pa, pb, chunks):
     """Upper-triangle pair blocks (M, P, 3, 3) of a polynomial of I1bar alone."""
     n_cells, n_q, n_nodes = dn.shape[0], dn.shape[1], dn.shape[2]
     out = np.empty((n_cells, pa.shape[0], 3, 3))
     n_chunks = min(n_cells, chunks)
-    for c in numba.prange(n_chunks):  # scratch once per chunk of elements
+    for c in range(n_chunks):  # scratch once per chunk of elements
         sc = (np.empty((3, 3)), np.empty((3, 3)), np.empty((n_q, n_nodes, 3)),
               np.empty((n_q, n_nodes, 3)), np.empty((n_q, n_nodes, 3)),
               np.empty((n_q, n_nodes, 3)), np.empty((n_q, n_nodes, 3)),

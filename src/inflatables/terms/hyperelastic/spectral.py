@@ -80,13 +80,13 @@ def spectral_point(f, lam, vec, dw, d2w, gap, tangent):
     return p, tan, j, g
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True)
 def spectral_fields(x, cells, dn, lam, vec, dw, d2w, gap):
     """As :func:`invariant_fields`, for a law of the principal stretches."""
     n_cells, n_q = dn.shape[0], dn.shape[1]
     pp = np.empty((n_cells, n_q, 3, 3))
     jj, gg = np.empty((n_cells, n_q)), np.empty((n_cells, n_q, 3, 3))
-    for e in numba.prange(n_cells):
+    for e in range(n_cells):
         f = np.empty((3, 3))
         for q in range(n_q):
             gradient_at(x, cells, dn, e, q, f)
@@ -95,13 +95,13 @@ def spectral_fields(x, cells, dn, lam, vec, dw, d2w, gap):
     return pp, jj, gg
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True)
 def spectral_hessian(x, cells, dn, wq, vol, scale, kappa, lam, vec, dw, d2w, gap, pa, pb, chunks):
     """Upper-triangle pair blocks (M, P, 3, 3) of a law of the principal stretches."""
     n_cells, n_q = dn.shape[0], dn.shape[1]
     out = np.empty((n_cells, pa.shape[0], 3, 3))
     n_chunks = min(n_cells, chunks)
-    for c in numba.prange(n_chunks):  # scratch once per chunk of elements
+    for c in range(n_chunks):  # scratch once per chunk of elements
         f = np.empty((3, 3))
         tan = np.empty((n_q, 3, 3, 3, 3))
         jv = np.empty(n_q)
