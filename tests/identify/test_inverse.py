@@ -26,6 +26,19 @@ PRESSURES = np.array([0.0, 1.724])  # kPa (0, 0.25 psi)
 
 
 @pytest.mark.slow
+def test_forward_runs_started_warm_fit_what_cold_ones_fit():
+    """Issue 31: the Jacobian's columns and the trial points start from a nearby run's
+    states (WarmStart); the fit and its k are those of cold starts within 1e-6."""
+    truth = forward(SETUP, (0.036,), MeasuredParticle(PARTICLE, PRESSURES, np.ones(2), np.zeros(2)))
+    target = MeasuredParticle(PARTICLE, PRESSURES, truth, 0.01 * truth, label="synthetic")
+    warm = calibrate([target], SETUP, ("C10",), jobs=1, max_runs=20)
+    cold = calibrate([target], SETUP, ("C10",), jobs=1, max_runs=20, warm_start=False)
+    assert warm.runs == cold.runs
+    assert warm.values[0] == pytest.approx(cold.values[0], rel=1e-6)
+    assert np.allclose(warm.k_fitted[0], cold.k_fitted[0], rtol=1e-6, atol=0)
+
+
+@pytest.mark.slow
 def test_k0_scales_with_the_modulus_and_the_fit_finds_it():
     """Synthetic data from C10 = 36 kPa; the fit starts from 30 kPa and must return 36 kPa
     within its (tiny) standard error. At p = 0 k is proportional to the modulus exactly."""

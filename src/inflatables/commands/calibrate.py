@@ -148,7 +148,10 @@ def run(args: argparse.Namespace) -> int:
     if warning:
         print(f"inflatables calibrate: warning: {warning}", file=sys.stderr)
     if not args.quiet:
-        print(_estimate(args, particle, len(measured.k), len(fit)), file=sys.stderr)
+        geometry = any(kind == "geometry" for kind, _ in
+                       parameter_kinds(args.law, len(setup.constants), fit, particle))  # fmt: skip
+        print(_estimate(args, particle, len(measured.k), len(fit), warm=not geometry),
+              file=sys.stderr)  # fmt: skip
     progress = None if args.quiet else (lambda line: print(line, file=sys.stderr, flush=True))
     with reservation:
         try:
@@ -225,19 +228,28 @@ def run(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _estimate(args: argparse.Namespace, particle, pressures: int, parameters: int) -> str:
+#: A forward run started warm against a cold one (issue 31: the Yeoh type I curve 1.9 s
+#: against 5.7 s; calibrate on the authors' 0 mm particle 65 s against 198 s).
+WARM_FRACTION = 0.35
+
+
+def _estimate(args: argparse.Namespace, particle, pressures: int, parameters: int,
+              warm: bool = True) -> str:  # fmt: skip
     """What the fit will cost, said before it starts: a forward run's time (the estimate
-    of :mod:`inflatables.experiment.estimates`) times the runs of a typical fit, 3 to 6 trust-region
-    iterations of one run plus one per parameter (the Jacobian's columns), ``--jobs`` at
-    a time; at most ``--max-runs``."""
+    of :mod:`inflatables.experiment.estimates`) times the runs of a typical fit, 3 to 6
+    trust-region iterations of one run plus one per parameter (the Jacobian's columns),
+    ``--jobs`` at a time, every run after the first started warm unless the geometry is
+    fitted (:data:`WARM_FRACTION` of a cold one); at most ``--max-runs``."""
     from ..experiment.estimates import duration, estimate
     from ..experiment.protocol import Protocol
 
     closures = Protocol((0.0,), **({} if args.closure_mm is None else
                                    {"closure": args.closure_mm})).closures(particle.radius)
     run = estimate(particle, 2, args.mesh_size, pressures, len(closures))
-    per_iteration = math.ceil((1 + parameters) / args.jobs) * run.seconds
-    low, high = 3 * per_iteration, min(6 * per_iteration, args.max_runs * run.seconds)
+    warm_run = run.seconds * (WARM_FRACTION if warm else 1.0)
+    per_iteration = math.ceil((1 + parameters) / args.jobs) * warm_run
+    low = run.seconds + 3 * per_iteration - warm_run  # the first run is cold
+    high = min(low + 3 * per_iteration, run.seconds + args.max_runs * warm_run)
     text = (f"calibrate: a forward run takes about {duration(run.seconds)} ({pressures} "
             f"pressures, {run.nodes} nodes); a fit of {parameters} parameter(s) runs "
             f"{1 + parameters} a trust-region iteration, {args.jobs} at a time: about "

@@ -28,14 +28,17 @@ from .protocol import (
     PressureLimitError,
     PressureRecord,
     Protocol,
+    WarmStart,
 )
 from .schedule import Compressions
 from .setup import Experiment, experiment
 from .steps import InflationStep
 
 
-def record(exp: Experiment, inflated: Inflated, sweep: CompressionSweep) -> PressureRecord:
-    """k from the sweep's force-closure curve, and R, H, V and the strains at p."""
+def record(exp: Experiment, inflated: Inflated, sweep: CompressionSweep,
+           keep_states: bool = False) -> PressureRecord:  # fmt: skip
+    """k from the sweep's force-closure curve, and R, H, V and the strains at p (and the
+    state at each closure with ``keep_states``)."""
     disp = np.r_[0.0, exp.closures]
     k, b = fit_stiffness(
         disp, sweep.forces, exp.protocol.fit_window(exp.particle.radius),
@@ -62,6 +65,7 @@ def record(exp: Experiment, inflated: Inflated, sweep: CompressionSweep) -> Pres
         iterations=(inflated.iterations, *sweep.iterations),
         inflated=x,
         compressed=sweep.x,
+        closed_states=sweep.states if keep_states else (),
     )
 
 
@@ -125,6 +129,8 @@ def run_curve(
     built: BuiltModel | None = None,
     up_to_limit: bool = False,
     callback: Callable[[PressureRecord], None] | None = None,
+    warm: WarmStart | None = None,
+    keep_states: bool = False,
 ) -> Curve:
     """Run the protocol on one mesh (``built``: the model already built on it).
 
@@ -138,17 +144,22 @@ def run_curve(
     A pressure the particle cannot hold raises :class:`PressureLimitError`; with
     ``up_to_limit`` the curve instead ends at the highest pressure held (if at least two
     are), the limit recorded in :attr:`Curve.limit`.
+
+    ``warm``: start each equilibrium from a nearby problem's curve on the same mesh
+    (:class:`WarmStart`, e.g. ``WarmStart.from_curve(other)``); ``keep_states``: keep the
+    state at every closure in the records (``closed_states``), so that this curve can be
+    one.
     """
     start = time.perf_counter()
     if jobs is None:
         jobs = min(os.cpu_count() or 1, 4)
     if not (isinstance(jobs, int) and jobs >= 1):
         raise ValueError(f"jobs = {jobs!r}: must be an integer >= 1")
-    exp = experiment(spec, model, mesh, protocol, solver, built)
+    exp = experiment(spec, model, mesh, protocol, solver, built, warm)
     records: list[PressureRecord] = []
 
     def recorded(state: Inflated, sweep: CompressionSweep) -> None:
-        records.append(record(exp, state, sweep))
+        records.append(record(exp, state, sweep, keep_states))
         if callback is not None:
             callback(records[-1])
 

@@ -209,6 +209,10 @@ class PressureRecord:
     iterations: tuple[int, ...]
     inflated: np.ndarray = field(repr=False)
     compressed: np.ndarray = field(repr=False)
+    #: the state at each of the protocol's closures (mm), kept where the curve was asked to
+    #: keep them (``run_curve(keep_states=True)``: a warm start for a nearby problem,
+    #: :class:`WarmStart`); empty otherwise
+    closed_states: tuple[np.ndarray, ...] = field(default=(), repr=False)
 
 
 @dataclass(frozen=True, eq=False)
@@ -259,6 +263,53 @@ class CompressionSweep:
     iterations: list[int]
     x: np.ndarray
     stats: SolverStats
+    states: tuple[np.ndarray, ...] = ()  # the state at each closure (mm)
+
+
+@dataclass(frozen=True, eq=False)
+class WarmStart:
+    """Where the equilibria of a curve start: the states (mm) a curve of a nearby problem
+    reached on the same mesh (the same particle and mesh with other material constants or
+    a fabrication ratio: the Jacobian of an inverse fit, its next trial point). Each
+    inflation to one of ``pressures`` (MPa) starts from ``inflated[i]``, each of the
+    protocol's closures at that pressure from ``closed[i][step]``, instead of the
+    predictor from this curve's own last equilibria; the answer is the same equilibrium
+    (to the force tolerance), found in fewer iterations. Pressures and closures it does
+    not hold start as without it; so do rough plates, whose lattice can select another
+    local minimum from another start."""
+
+    pressures: tuple[float, ...]
+    inflated: tuple[np.ndarray, ...] = field(repr=False)
+    closed: tuple[tuple[np.ndarray, ...], ...] = field(repr=False)
+
+    @classmethod
+    def from_curve(cls, curve: Curve) -> WarmStart:
+        """The states of ``curve``, which must have kept them (``keep_states=True``)."""
+        if any(not r.closed_states for r in curve.records):
+            raise ValueError("curve: its states were not kept (run_curve(keep_states=True))")
+        return cls(tuple(float(r.pressure) for r in curve.records),
+                   tuple(r.inflated for r in curve.records),
+                   tuple(r.closed_states for r in curve.records))  # fmt: skip
+
+    def _index(self, pressure: float) -> int | None:
+        for i, p in enumerate(self.pressures):
+            if math.isclose(p, pressure, rel_tol=1e-12, abs_tol=1e-15):
+                return i
+        return None
+
+    def inflated_at(self, pressure: float, shape: tuple[int, ...]) -> np.ndarray | None:
+        """The inflated state to start from at ``pressure`` (MPa), or None."""
+        i = self._index(pressure)
+        if i is None or self.inflated[i].shape != shape:
+            return None
+        return self.inflated[i]
+
+    def closed_at(self, pressure: float, step: int, shape: tuple[int, ...]) -> np.ndarray | None:
+        """The state to start closure step ``step`` at ``pressure`` (MPa) from, or None."""
+        i = self._index(pressure)
+        if i is None or step >= len(self.closed[i]) or self.closed[i][step].shape != shape:
+            return None
+        return self.closed[i][step]
 
 
 #: the names of 0.6 (deprecated, removed in 0.8)

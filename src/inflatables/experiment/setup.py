@@ -22,7 +22,7 @@ from ..solvers import (
 from ..solvers.linear import fill_reducing_ordering
 from ..solvers.policies import Equilibrium, Staggering
 from ..terms.pressure import CavityVolume, QuadraticCavityVolume, cavity_volume
-from .protocol import Protocol
+from .protocol import Protocol, WarmStart
 
 
 @dataclass(frozen=True, eq=False)
@@ -33,6 +33,7 @@ class Experiment:
     solve : the equilibrium policy (method, force tolerance in N, FIRE fallback).
     closures : plate closures of the compression steps (mm).
     ordering : fill-reducing node ordering of the mesh, for the linear solvers.
+    warm : where the equilibria start (the states of a nearby problem's curve), or None.
     """
 
     particle: ParticleSpec
@@ -44,6 +45,7 @@ class Experiment:
     closures: np.ndarray
     ordering: np.ndarray
     staggering: Staggering = Staggering()
+    warm: WarmStart | None = None
 
     def factoriser(self) -> Cholesky:
         """A fresh sparse Cholesky with the mesh's ordering. Between smooth plates the held
@@ -85,9 +87,11 @@ def experiment(
     protocol: Protocol,
     solver: SolverOptions | None = None,
     built: BuiltModel | None = None,
+    warm: WarmStart | None = None,
 ) -> Experiment:
     """What the sweeps of one curve share: the model built on ``mesh`` (unless ``built``),
-    the equilibrium policy from ``solver`` and the model's defaults, the closures."""
+    the equilibrium policy from ``solver`` and the model's defaults, the closures
+    (``warm``: where the equilibria start, :class:`WarmStart`)."""
     built = built if built is not None else model.build(mesh, spec)
     protocol.fit_window(spec.radius)  # the closure against the particle's size
     if protocol.moving == "one" and built.contact.touching(mesh.nodes)[0] is None:
@@ -101,4 +105,5 @@ def experiment(
     )  # fmt: skip
     return Experiment(spec, mesh, built, protocol, cavity_volume(mesh), solve,
                       protocol.closures(spec.radius),
-                      fill_reducing_ordering(mesh.nodes, mesh.coupled_pairs))  # fmt: skip
+                      fill_reducing_ordering(mesh.nodes, mesh.coupled_pairs),
+                      warm=warm)  # fmt: skip

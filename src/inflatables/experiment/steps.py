@@ -59,7 +59,8 @@ class InflationStep:
     converge the increment is halved. The inflated state of a free particle is
     defined up to a rigid motion; it is moved back onto the undeformed mesh (least
     squares), so that its registry with the plates does not depend on the minimiser's
-    drift.
+    drift. With a warm start (:attr:`Experiment.warm`) a pressure it holds is first tried
+    from the nearby problem's inflated state there.
     """
 
     exp: Experiment
@@ -77,17 +78,23 @@ class InflationStep:
         free = exp.solve
         if free.dilatation is not None:
             free = replace(free, max_step=np.inf)
+        shape = exp.mesh.nodes.shape
         for p in map(float, exp.protocol.pressures):
             x, reuse = history[-1][1], len(inflated) > 1
+            warm = None if exp.warm is None or p == 0 else exp.warm.inflated_at(p, shape)
 
-            def at(target: float, p: float = p, reuse: bool = reuse) -> MinimizeResult:
+            def at(target: float, p: float = p, reuse: bool = reuse,
+                   warm: np.ndarray | None = warm) -> MinimizeResult:  # fmt: skip
                 nonlocal x
                 energy = Total((exp.built.elastic, PressureLoad(exp.volume, target)))
+                first = target == p and x is history[-1][1]
                 predicted = (
-                    exp.solve.extrapolates and target == p and x is history[-1][1]
-                    and len(history) > 1
+                    exp.solve.extrapolates and first and len(history) > 1 and warm is None
                 )  # fmt: skip
-                start = _extrapolate(history, target) if predicted else x
+                if first and warm is not None:
+                    start = warm
+                else:
+                    start = _extrapolate(history, target) if predicted else x
                 res = free(energy, start, f"inflation to {mpa_to_kpa(target):.4g} kPa",
                            linear=linear, reuse_base=reuse,
                            predicted_from=x if predicted else None)  # fmt: skip
@@ -205,6 +212,9 @@ class CompressionStep:
         state only, not on which other pressures were asked
         for nor on the order the sweeps run in (serially or in parallel).
 
+        With a warm start (:attr:`Experiment.warm`, smooth plates) each of the protocol's
+        closures starts from the nearby problem's state at that closure instead.
+
         Yields each of the protocol's closures as it is reached (solver counts added to
         ``stats``).
         """
@@ -225,9 +235,15 @@ class CompressionStep:
                 if not np.isclose(target, exp.closures[step]):
                     what = f"{what} (closure {target:.4g} mm)"
                 plates = _moved(state.contact, exp.protocol.moving, left0, right0, target)
-                predicted = plates.smooth and len(state.history) > 1
+                warm = None
+                at_closure = np.isclose(target, exp.closures[step])
+                if exp.warm is not None and plates.smooth and at_closure:
+                    warm = exp.warm.closed_at(pressure, step, x_inflated.shape)
+                predicted = plates.smooth and len(state.history) > 1 and warm is None
                 start = _extrapolate(state.history, target) if predicted else state.x
-                if not predicted and exp.protocol.moving == "one":
+                if warm is not None:
+                    start = warm
+                elif not predicted and exp.protocol.moving == "one":
                     # the particle starts where the plates' midplane has moved (as it does
                     # in the symmetric closure), not squeezed from one side
                     start = start.copy()
@@ -272,12 +288,15 @@ def compress(exp: Experiment, pressure: float, x_inflated: np.ndarray) -> Compre
     stats = SolverStats()
     forces, others, x = [0.0], [0.0], x_inflated
     iterations: list[int] = []
+    states = []
     for closed in CompressionStep(exp, pressure, x_inflated).generate(stats):
         forces.append(closed.force)
         others.append(closed.force_other)
         iterations.extend(closed.iterations)
         x = closed.x
-    return CompressionSweep(np.array(forces), np.array(others), iterations, x, stats)
+        states.append(x)
+    return CompressionSweep(np.array(forces), np.array(others), iterations, x, stats,
+                            tuple(states))  # fmt: skip
 
 
 def _moved(contact: ContactTerm, moving: str, left0: float | None, right0: float,

@@ -44,7 +44,7 @@ from scipy.optimize import least_squares
 
 from .. import interrupts
 from ..experiment.curve import run_curve
-from ..experiment.protocol import Protocol
+from ..experiment.protocol import Protocol, WarmStart
 from ..experiment.schedule import worker_init
 from ..geometry.particles import TypeI, TypeII
 from ..materials.laws import get_law
@@ -209,6 +209,16 @@ def check_identifiable(setup: Setup, names, kinds) -> None:
 def forward(setup: Setup, constants: tuple[float, ...], target: MeasuredParticle) -> np.ndarray:
     """k (N/mm) of the continuum model at the target's pressures (one forward run, one
     process); CalibrationError if the run gives no result."""
+    return forward_states(setup, constants, target)[0]
+
+
+def forward_states(
+    setup: Setup, constants: tuple[float, ...], target: MeasuredParticle,
+    warm: WarmStart | None = None,
+) -> tuple[np.ndarray, WarmStart]:  # fmt: skip
+    """:func:`forward`, started from ``warm`` (the states of a nearby run on the same
+    mesh, :class:`~inflatables.experiment.protocol.WarmStart`), with the states this run
+    reached (a warm start for the next)."""
     from ..experiment.protocol import PressureLimitError
     from ..geometry.meshing import MeshingError
     from ..solvers import ConvergenceError
@@ -219,7 +229,8 @@ def forward(setup: Setup, constants: tuple[float, ...], target: MeasuredParticle
     try:
         mesh = _mesh(target.particle, setup.mesh_size, setup.seed, model)
         curve = run_curve(target.particle, model, mesh, protocol,
-                          SolverOptions(force_tol=setup.force_tol), jobs=1)  # fmt: skip
+                          SolverOptions(force_tol=setup.force_tol), jobs=1, warm=warm,
+                          keep_states=True)  # fmt: skip
     except (PressureLimitError, ConvergenceError, MeshingError) as exc:
         shown = ", ".join(f"{c:.6g}" for c in constants)
         kind = NotHeld if isinstance(exc, PressureLimitError) else CalibrationError
@@ -227,7 +238,7 @@ def forward(setup: Setup, constants: tuple[float, ...], target: MeasuredParticle
             f"{target.label or 'target'}: the forward run at constants ({shown}) MPa and "
             f"{target.particle.describe()} gave no result: {exc}"
         ) from None
-    return np.asarray(curve.stiffness, dtype=float)
+    return np.asarray(curve.stiffness, dtype=float), WarmStart.from_curve(curve)
 
 
 _MESHES: dict = {}
@@ -260,6 +271,16 @@ def run_forward(task):
         return np.full(len(target.pressures_kpa), np.nan)
 
 
+def run_forward_warm(task) -> tuple[np.ndarray, WarmStart | None]:
+    """:func:`forward_states` of a (setup, constants, target, warm start) task: k and the
+    states reached (NaN and None where a measured pressure cannot be held)."""
+    setup, constants, target, warm = task
+    try:
+        return forward_states(setup, constants, target, warm)
+    except NotHeld:
+        return np.full(len(target.pressures_kpa), np.nan), None
+
+
 def calibrate(
     targets: list[MeasuredParticle],
     setup: Setup,
@@ -271,6 +292,7 @@ def calibrate(
     executor: Executor | None = None,
     progress: Callable[[str], None] | None = None,
     max_misfit: float = MAX_MISFIT,
+    warm_start: bool = True,
 ) -> Calibration:
     """Fit the parameters ``fit`` to the targets (see the module docstring).
 
@@ -283,6 +305,12 @@ def calibrate(
         that is a result; a fit that ends further from the data than that (it cannot
         reach them: a unit mistake, a particle the model cannot be) raises
         :class:`CalibrationError` with the misfit, and nothing is returned.
+    warm_start : start each forward run's equilibria from the states of a run nearby
+        (:class:`~inflatables.experiment.protocol.WarmStart`): a Jacobian's columns from
+        the point they differentiate at, a trial point from the last point the Jacobian
+        was taken at. The same equilibria to the force tolerance (k within 1e-11
+        relative on the type I Yeoh curve), in about a third of the Newton iterations;
+        not where the geometry is fitted (the mesh is remade).
     """
     if not (0 < max_misfit):
         raise ValueError(f"max_misfit = {max_misfit!r}: must be > 0 (a fraction, 0.3 = 30%)")
@@ -316,37 +344,49 @@ def calibrate(
         ctx = multiprocessing.get_context("fork")
         executor = ProcessPoolExecutor(jobs, mp_context=ctx, initializer=worker_init)
     cache: dict[bytes, np.ndarray] = {}
+    #: the states each recent point's runs reached, one per target (warm starts)
+    reached: dict[bytes, list[WarmStart | None]] = {}
+    warm_ok = warm_start and all(k != "geometry" for kd in kinds for k, _ in kd)
+    anchor: list[bytes | None] = [None]  # the point the Jacobian was last taken at
     runs = 0
 
-    def tasks_for(x: np.ndarray):
+    def tasks_for(x: np.ndarray, warms: list[WarmStart | None]):
         out = []
-        for t, kd in zip(targets, kinds, strict=True):
+        for t, kd, warm in zip(targets, kinds, warms, strict=True):
             constants, particle, run_setup = apply_parameters(setup, names, kd, x, t.particle)
-            out.append((run_setup, constants, replace(t, particle=particle)))
+            out.append((run_setup, constants, replace(t, particle=particle), warm))
         return out
 
-    def evaluate(points: list[np.ndarray]) -> list[np.ndarray]:
+    def evaluate(points: list[np.ndarray], start_from: bytes | None = None) -> list[np.ndarray]:
         nonlocal runs
         todo = [x for x in points if x.tobytes() not in cache]
-        tasks = [task for x in todo for task in tasks_for(x)]
+        none: list[WarmStart | None] = [None] * len(targets)
+        warms = reached.get(start_from, none) if warm_ok and start_from is not None else none
+        tasks = [task for x in todo for task in tasks_for(x, warms)]
         if tasks:
             if executor is not None:  # waits that see Ctrl-C and SIGTERM (interrupts)
                 # each run pickled here as it is handed out (inflatables.tasks)
-                futures = [executor.submit(run_frozen, freeze(run_forward, t)) for t in tasks]
+                futures = [executor.submit(run_frozen, freeze(run_forward_warm, t))
+                           for t in tasks]  # fmt: skip
                 list(interrupts.as_completed(futures))
                 results = [f.result() for f in futures]
             else:
-                results = [run_forward(t) for t in tasks]
+                results = [run_forward_warm(t) for t in tasks]
             runs += len(tasks)
             for i, x in enumerate(todo):
                 chunk = results[i * len(targets) : (i + 1) * len(targets)]
-                cache[x.tobytes()] = np.concatenate(chunk)
+                cache[x.tobytes()] = np.concatenate([k for k, _ in chunk])
+                if warm_ok:
+                    reached[x.tobytes()] = [w for _, w in chunk]
+            for key in list(reached)[:-8]:  # the last few points' states are enough
+                if key != anchor[0]:
+                    del reached[key]
         return [cache[x.tobytes()] for x in points]
 
     def residuals(x: np.ndarray) -> np.ndarray:
         if runs >= max_runs:
             raise CalibrationError(f"no convergence within max_runs = {max_runs} forward runs")
-        (k,) = evaluate([np.asarray(x, dtype=float)])
+        (k,) = evaluate([np.asarray(x, dtype=float)], anchor[0])
         # A trial point where a particle cannot hold a measured pressure (k = NaN) counts
         # as one that holds no stiffness (k = 0): a large, finite cost, so the trust
         # region rejects the step and shrinks instead of the fit ending there.
@@ -361,7 +401,9 @@ def calibrate(
     def jacobian(x: np.ndarray) -> np.ndarray:
         x = np.asarray(x, dtype=float)
         shifted = [x + np.eye(len(x))[j] * steps[j] for j in range(len(x))]
-        base, *ks = evaluate([x, *shifted])
+        (base,) = evaluate([x], anchor[0])  # computed already (least_squares' fun(x))
+        anchor[0] = x.tobytes()  # its columns, then the next trial point, start from x
+        ks = evaluate(shifted, anchor[0])
         if any(np.isnan(v).any() for v in (base, *ks)):
             raise CalibrationError(
                 "the Jacobian's forward runs cannot hold a measured pressure near "
