@@ -25,7 +25,8 @@ FElupe lacks two parts this needs, written here in a few lines each:
 FElupe gets its best linear solver: CHOLMOD (the same cvxopt build ours uses) with the
 symbolic analysis kept while the pattern is unchanged; its default is SciPy's SuperLU.
 Runs are interleaved, ``--repeat`` times each (default 3); the script prints both
-medians, the ratio, and the agreement of the answers (cavity volume, plate force).
+medians, the ratio, the Newton iterations and the factorisations per equilibrium of each
+code, and the agreement of the answers (cavity volume, plate force).
 
     pip install -e '.[bench]'
     .venv/bin/python benchmarks/peer_felupe.py [--mesh-size 1.0] [--repeat 3]
@@ -212,12 +213,13 @@ def ours(problem: Problem):
     b = problem.built
     linear = Cholesky(problem.ordering)
     solve = Equilibrium("newton", problem.tol, fixed=b.fixed, dilatation=b.dilatation)
-    x, iterations = problem.mesh.nodes.copy(), 0
+    x, iterations, factorizations = problem.mesh.nodes.copy(), 0, 0
     start = time.perf_counter()
     for p in PRESSURES:
         res = solve(Total((b.elastic, PressureLoad(problem.volume, p))), x, "inflation",
                     linear=linear)  # fmt: skip
         x, iterations = res.x, iterations + res.iterations
+        factorizations += res.stats["factorizations"]
     t_inflate = time.perf_counter() - start
     inflated = problem.answers(x, problem.plates_for(x))[0]
     plates = problem.plates_for(x)
@@ -227,7 +229,9 @@ def ours(problem: Problem):
     start = time.perf_counter()
     res = closing(Total((b.elastic, load, plates)), x, "closure", linear=linear)
     t_close = time.perf_counter() - start
-    return t_inflate, iterations, inflated, t_close, res.iterations, problem.answers(res.x, plates)
+    answers = problem.answers(res.x, plates)
+    return (t_inflate, iterations, inflated, t_close, res.iterations, answers, factorizations,
+            res.stats["factorizations"])  # fmt: skip
 
 
 def felupe(problem: Problem):
@@ -256,6 +260,7 @@ def felupe(problem: Problem):
             raise RuntimeError(f"FElupe inflation to {p} MPa did not converge")
         field, iterations = res.x, iterations + res.iterations
     t_inflate = time.perf_counter() - start
+    inflation_factorizations = cholmod.factorizations
     x = points + field[0].values
     inflated = problem.answers(x, problem.plates_for(x))[0]
     plates = PlatesItem(field, problem.plates_for(x), points)
@@ -272,6 +277,8 @@ def felupe(problem: Problem):
         t_close,
         res.iterations,
         problem.answers(x, plates.plates),
+        inflation_factorizations,
+        cholmod.factorizations - inflation_factorizations,
     )
 
 
@@ -291,15 +298,20 @@ def main() -> None:
     for _ in range(args.repeat):
         runs["ours"].append(ours(problem))
         runs["felupe"].append(felupe(problem))
-    for what, t_i, it_i in (("inflation 0 -> 0.5 -> 1 psi", 0, 1), ("closure step 0.35 mm", 3, 4)):
+    for what, t_i, it_i, fac_i, n in (("inflation 0 -> 0.5 -> 1 psi", 0, 1, 6, len(PRESSURES)),
+                                      ("closure step 0.35 mm", 3, 4, 7, 1)):  # fmt: skip
         a = statistics.median(r[t_i] for r in runs["ours"])
         b = statistics.median(r[t_i] for r in runs["felupe"])
+        counts = {
+            code: f"{runs[code][0][it_i] / n:.1f} iterations, {runs[code][0][fac_i] / n:.1f} "
+            "factorisations per equilibrium" for code in runs
+        }  # fmt: skip
         print(
-            f"{what:28s} ours {a:6.2f} s ({runs['ours'][0][it_i]} iterations), FElupe "
-            f"{b:6.2f} s ({runs['felupe'][0][it_i]} iterations): ours {b / a:.2f}x faster"
+            f"{what:28s} ours {a:6.2f} s ({counts['ours']}), FElupe {b:6.2f} s "
+            f"({counts['felupe']}): ours {b / a:.2f}x faster"
         )
-    (_, _, v_ours, _, _, (vc_ours, f_ours)) = runs["ours"][0]
-    (_, _, v_fe, _, _, (vc_fe, f_fe)) = runs["felupe"][0]
+    (_, _, v_ours, _, _, (vc_ours, f_ours), *_) = runs["ours"][0]
+    (_, _, v_fe, _, _, (vc_fe, f_fe), *_) = runs["felupe"][0]
     print(
         f"inflated cavity volume: ours {v_ours:.10g} mm^3, FElupe {v_fe:.10g} mm^3 "
         f"(relative difference {abs(v_ours / v_fe - 1):.1e})"
