@@ -15,6 +15,7 @@ import sys
 from . import interrupts
 from .commands import analyze as analyze_command
 from .commands import calibrate as calibrate_command
+from .commands import compile as compile_command
 from .commands import design as design_command
 from .commands import export as export_command
 from .commands import maps as maps_command
@@ -36,6 +37,7 @@ COMMANDS = {
     "material": material_command,
     "calibrate": calibrate_command,
     "export": export_command,
+    "compile": compile_command,
 }
 
 

@@ -46,7 +46,8 @@ class Estimate:
     def text(self) -> str:
         compiling = (f", plus about {duration(self.compile_seconds)} to compile the kernels "
                      "(the first run after installing; later runs read them from Numba's "
-                     "cache)" if self.compile_seconds else "")  # fmt: skip
+                     "cache; `inflatables compile` does it once for every model)"
+                     if self.compile_seconds else "")  # fmt: skip
         return (
             f"about {self.nodes} nodes ({self.dofs} DOFs), {self.equilibria} equilibria, "
             f"{self.memory_mb:.0f} MB of memory and {duration(self.seconds)} on this machine's "
