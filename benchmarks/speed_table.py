@@ -9,7 +9,8 @@ prints the largest relative change of k against a saved run (run the old code wi
 ``PYTHONPATH=<old checkout>/src`` to get the baseline in the same way). ``--cold`` also
 times the first run after installing: the README's continuum command in a fresh process
 on an empty Numba cache (``NUMBA_CACHE_DIR``) against the same command on the cache it
-filled (issue 31's target: within 3 s).
+filled, and the first run after ``inflatables compile`` on an empty cache (issue 31's
+target: within 3 s).
 
     .venv/bin/python benchmarks/speed_table.py [--jobs 2] [--only NAME] [--cold]
         [--save F] [--compare F]
@@ -55,19 +56,28 @@ COLD_COMMAND = ["simulate", "--model", "yeoh", "--mesh-size", "2", "--pressures"
 
 def cold_start(repeats: int = 2) -> dict:
     """Wall times (s) of the continuum command in a fresh process: on an empty Numba cache
-    (``cold``) and on the cache that run filled (``warm``), ``repeats`` of each."""
-    out: dict[str, list[float]] = {"cold": [], "warm": []}
+    (``cold``) and on the cache that run filled (``warm``), and the first run after
+    ``inflatables compile`` on an empty cache (``compiled``, the README's way; the compile
+    itself in ``compile``), ``repeats`` of each."""
+    out: dict[str, list[float]] = {"cold": [], "warm": [], "compile": [], "compiled": []}
+
+    def timed(args: list[str], env: dict) -> float:
+        start = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "inflatables", *args], env=env, check=True)
+        return time.perf_counter() - start
+
     for _ in range(repeats):
-        root = Path(tempfile.mkdtemp(prefix="inflatables-cold-"))
-        try:
-            env = {**os.environ, "NUMBA_CACHE_DIR": str(root / "numba")}
-            for kind in ("cold", "warm"):
-                start = time.perf_counter()
-                subprocess.run([sys.executable, "-m", "inflatables", *COLD_COMMAND, "--out",
-                                str(root / kind)], env=env, check=True)  # fmt: skip
-                out[kind].append(time.perf_counter() - start)
-        finally:
-            shutil.rmtree(root, ignore_errors=True)
+        for first in ("cold", "compile"):
+            root = Path(tempfile.mkdtemp(prefix="inflatables-cold-"))
+            try:
+                env = {**os.environ, "NUMBA_CACHE_DIR": str(root / "numba")}
+                if first == "compile":
+                    out["compile"].append(timed(["compile", "--quiet"], env))
+                runs = ("cold", "warm") if first == "cold" else ("compiled",)
+                for kind in runs:
+                    out[kind].append(timed([*COLD_COMMAND, "--out", str(root / kind)], env))
+            finally:
+                shutil.rmtree(root, ignore_errors=True)
     return out
 
 
@@ -103,8 +113,12 @@ def main() -> None:
         times = cold_start()
         out["cold start"] = times
         cold, warm = np.median(times["cold"]), np.median(times["warm"])
+        compiled = np.median(times["compiled"])
         print(f"{'first run (empty Numba cache)':40s} {cold:7.1f} s against {warm:.1f} s on the "
               f"cache it filled: {cold - warm:+.1f} s ({' '.join(COLD_COMMAND)})")
+        print(f"{'first run after inflatables compile':40s} {compiled:7.1f} s against "
+              f"{warm:.1f} s: {compiled - warm:+.1f} s (the compile: "
+              f"{np.median(times['compile']):.1f} s, once)")
     if args.save:
         with open(args.save, "w") as fh:
             json.dump(out, fh, indent=1)
