@@ -67,3 +67,17 @@ def test_a_warm_start_holds_only_what_it_kept(mesh, nearby):
     other = replace(warm, pressures=tuple(p + 1.0 for p in warm.pressures))
     again = run_curve(SPEC, model(0.0285 * 1.001), mesh, PROTOCOL, jobs=1, warm=other)
     assert np.array_equal(again.stiffness, cold.stiffness)
+
+
+def test_a_warm_start_that_fails_is_tried_once_then_solved_without_it(mesh, nearby):
+    """A warm state the solver cannot start from (here: not a number) costs one failed
+    attempt; the step is then solved as without a warm start (not cut: a cut closure
+    changes friction's path, and k by 2e-4 here)."""
+    base, cold = nearby
+    warm = WarmStart.from_curve(base)
+    broken = replace(warm, inflated=tuple(np.full_like(x, np.nan) for x in warm.inflated),
+                     closed=tuple(tuple(np.full_like(x, np.nan) for x in c)
+                                  for c in warm.closed))  # fmt: skip
+    again = run_curve(SPEC, model(0.0285 * 1.001), mesh, PROTOCOL, jobs=1, warm=broken)
+    assert again.solver_stats["cuts"] == 0
+    assert np.allclose(again.stiffness, cold.stiffness, rtol=1e-8, atol=0)

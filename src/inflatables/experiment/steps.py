@@ -88,15 +88,20 @@ class InflationStep:
                 nonlocal x
                 energy = Total((exp.built.elastic, PressureLoad(exp.volume, target)))
                 first = target == p and x is history[-1][1]
-                predicted = (
-                    exp.solve.extrapolates and first and len(history) > 1 and warm is None
-                )  # fmt: skip
-                if first and warm is not None:
-                    start = warm
-                else:
-                    start = _extrapolate(history, target) if predicted else x
-                res = free(energy, start, f"inflation to {mpa_to_kpa(target):.4g} kPa",
-                           linear=linear, reuse_base=reuse,
+                what = f"inflation to {mpa_to_kpa(target):.4g} kPa"
+                if first and warm is not None:  # the nearby problem's state first
+                    try:
+                        res = free(energy, warm, what, linear=linear, reuse_base=reuse)
+                    except ConvergenceError as exc:  # then as without it
+                        if exc.result is not None:
+                            stats.add(exc.result)
+                    else:
+                        stats.add(res)
+                        x = res.x
+                        return res
+                predicted = exp.solve.extrapolates and first and len(history) > 1
+                start = _extrapolate(history, target) if predicted else x
+                res = free(energy, start, what, linear=linear, reuse_base=reuse,
                            predicted_from=x if predicted else None)  # fmt: skip
                 stats.add(res)
                 x = res.x
@@ -229,21 +234,22 @@ class CompressionStep:
         for step, delta in enumerate(map(float, exp.closures)):
             what = f"compression by {delta:.3g} mm at {mpa_to_kpa(pressure):.4g} kPa"
             iterations: list[int] = []  # of each increment solved to reach this closure
+            tried: list[bool] = []  # the warm start is tried once: a failure cuts without it
 
             def close(target: float, step: int = step, what: str = what,
-                      iterations: list[int] = iterations) -> MinimizeResult:  # fmt: skip
+                      iterations: list[int] = iterations,
+                      tried: list[bool] = tried) -> MinimizeResult:  # fmt: skip
                 if not np.isclose(target, exp.closures[step]):
                     what = f"{what} (closure {target:.4g} mm)"
                 plates = _moved(state.contact, exp.protocol.moving, left0, right0, target)
                 warm = None
                 at_closure = np.isclose(target, exp.closures[step])
-                if exp.warm is not None and plates.smooth and at_closure:
+                if exp.warm is not None and plates.smooth and at_closure and not tried:
                     warm = exp.warm.closed_at(pressure, step, x_inflated.shape)
-                predicted = plates.smooth and len(state.history) > 1 and warm is None
+                    tried.append(True)
+                predicted = plates.smooth and len(state.history) > 1
                 start = _extrapolate(state.history, target) if predicted else state.x
-                if warm is not None:
-                    start = warm
-                elif not predicted and exp.protocol.moving == "one":
+                if not predicted and exp.protocol.moving == "one":
                     # the particle starts where the plates' midplane has moved (as it does
                     # in the symmetric closure), not squeezed from one side
                     start = start.copy()
@@ -268,8 +274,17 @@ class CompressionStep:
                     return solve(term, x, reuse, 1.0, following=True)
 
                 coupled = exp.solve.method == "newton" and plates.lag_follows
-                res, plates = exp.staggering.solve(solve, plates, start, step > 0, what,
-                                                   follow if coupled else None)  # fmt: skip
+                solved = None
+                if warm is not None:  # the nearby problem's state first, then as without it
+                    try:
+                        solved = exp.staggering.solve(solve, plates, warm, step > 0, what,
+                                                      follow if coupled else None)  # fmt: skip
+                    except ConvergenceError:
+                        solved = None
+                if solved is None:
+                    solved = exp.staggering.solve(solve, plates, start, step > 0, what,
+                                                  follow if coupled else None)  # fmt: skip
+                res, plates = solved
                 state.x, state.contact = res.x, plates.committed(res.x)
                 state.history.append((target, res.x))
                 iterations.append(stats.iterations - before)
