@@ -234,7 +234,7 @@ class CompressionStep:
         for step, delta in enumerate(map(float, exp.closures)):
             what = f"compression by {delta:.3g} mm at {mpa_to_kpa(pressure):.4g} kPa"
             iterations: list[int] = []  # of each increment solved to reach this closure
-            tried: list[bool] = []  # the warm start is tried once: a failure cuts without it
+            tried: list[bool] = []  # the warm start is tried once (then this sweep's own start)
 
             def close(target: float, step: int = step, what: str = what,
                       iterations: list[int] = iterations,
