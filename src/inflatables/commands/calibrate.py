@@ -229,7 +229,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 #: A forward run started warm against a cold one (issue 31: the Yeoh type I curve 1.9 s
-#: against 5.7 s; calibrate on the authors' 0 mm particle 65 s against 198 s).
+#: against 5.7 s; calibrate on the authors' 0 mm particle 60.5 s against 101 s).
 WARM_FRACTION = 0.35
 
 
