@@ -239,11 +239,11 @@ class CompressionStep:
             def close(target: float, step: int = step, what: str = what,
                       iterations: list[int] = iterations,
                       tried: list[bool] = tried) -> MinimizeResult:  # fmt: skip
-                if not np.isclose(target, exp.closures[step]):
+                at_closure = np.isclose(target, exp.closures[step])
+                if not at_closure:
                     what = f"{what} (closure {target:.4g} mm)"
                 plates = _moved(state.contact, exp.protocol.moving, left0, right0, target)
                 warm = None
-                at_closure = np.isclose(target, exp.closures[step])
                 if exp.warm is not None and plates.smooth and at_closure and not tried:
                     warm = exp.warm.closed_at(pressure, step, x_inflated.shape)
                     tried.append(True)

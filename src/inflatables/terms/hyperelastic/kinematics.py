@@ -10,33 +10,8 @@ import numpy as np
 
 
 @numba.njit(cache=True)
-def kinematics(f):
-    """J, G = F^-T, I1, I2, C and B of a 3x3 deformation gradient."""
-    j = (
-        f[0, 0] * (f[1, 1] * f[2, 2] - f[1, 2] * f[2, 1])
-        - f[0, 1] * (f[1, 0] * f[2, 2] - f[1, 2] * f[2, 0])
-        + f[0, 2] * (f[1, 0] * f[2, 1] - f[1, 1] * f[2, 0])
-    )
-    g = np.empty((3, 3))  # cofactor / J = F^-T
-    g[0, 0] = (f[1, 1] * f[2, 2] - f[1, 2] * f[2, 1]) / j
-    g[0, 1] = (f[1, 2] * f[2, 0] - f[1, 0] * f[2, 2]) / j
-    g[0, 2] = (f[1, 0] * f[2, 1] - f[1, 1] * f[2, 0]) / j
-    g[1, 0] = (f[0, 2] * f[2, 1] - f[0, 1] * f[2, 2]) / j
-    g[1, 1] = (f[0, 0] * f[2, 2] - f[0, 2] * f[2, 0]) / j
-    g[1, 2] = (f[0, 1] * f[2, 0] - f[0, 0] * f[2, 1]) / j
-    g[2, 0] = (f[0, 1] * f[1, 2] - f[0, 2] * f[1, 1]) / j
-    g[2, 1] = (f[0, 2] * f[1, 0] - f[0, 0] * f[1, 2]) / j
-    g[2, 2] = (f[0, 0] * f[1, 1] - f[0, 1] * f[1, 0]) / j
-    c = f.T @ f
-    b = f @ f.T
-    i1 = c[0, 0] + c[1, 1] + c[2, 2]
-    i2 = 0.5 * (i1 * i1 - np.sum(c * c))
-    return j, g, i1, i2, c, b
-
-
-@numba.njit(cache=True)
-def i1_kinematics(f, g):
-    """J and I1 of a deformation gradient ``f``; G = F^-T into ``g`` (no allocation)."""
+def inverse_transpose(f, g):
+    """J of a 3x3 deformation gradient ``f``, and G = F^-T (cofactor / J) into ``g``."""
     c00 = f[1, 1] * f[2, 2] - f[1, 2] * f[2, 1]
     c01 = f[1, 2] * f[2, 0] - f[1, 0] * f[2, 2]
     c02 = f[1, 0] * f[2, 1] - f[1, 1] * f[2, 0]
@@ -48,6 +23,25 @@ def i1_kinematics(f, g):
     g[2, 0] = (f[0, 1] * f[1, 2] - f[0, 2] * f[1, 1]) / j
     g[2, 1] = (f[0, 2] * f[1, 0] - f[0, 0] * f[1, 2]) / j
     g[2, 2] = (f[0, 0] * f[1, 1] - f[0, 1] * f[1, 0]) / j
+    return j
+
+
+@numba.njit(cache=True)
+def kinematics(f):
+    """J, G = F^-T, I1, I2, C and B of a 3x3 deformation gradient."""
+    g = np.empty((3, 3))
+    j = inverse_transpose(f, g)
+    c = f.T @ f
+    b = f @ f.T
+    i1 = c[0, 0] + c[1, 1] + c[2, 2]
+    i2 = 0.5 * (i1 * i1 - np.sum(c * c))
+    return j, g, i1, i2, c, b
+
+
+@numba.njit(cache=True)
+def i1_kinematics(f, g):
+    """J and I1 of a deformation gradient ``f``; G = F^-T into ``g`` (no allocation)."""
+    j = inverse_transpose(f, g)
     i1 = 0.0
     for i in range(3):
         for jj in range(3):
