@@ -95,3 +95,33 @@ def test_inflating_a_packing_raises_its_pressure_and_jamming_by_inflation(tmp_pa
                  "--cache", str(out) + ".cache"]) == 0  # fmt: skip
     p = np.array([float(r["pressure_N_per_mm"]) for r in _rows(jam / "response.csv")])
     assert abs(p[0]) < 1e-9 and p[-1] > 1e-6
+
+
+@pytest.mark.slow
+@needs_lammps
+def test_an_ensemble_over_seeds_on_dask_gives_means_and_standard_errors(tmp_path, capsys):
+    """Three seeds on a local Dask cluster: the first seed's files are the single run's
+    (the same response to 1e-9), the others' in seeds/seed_<s>/, and ensemble.csv is
+    their mean and standard error (std / sqrt(3)) per step."""
+    args = ["packing", "--n", "30", "--pressures", "0.5psi", "--steps", "3"]
+    single = tmp_path / "single"
+    assert main([*args, "--out", str(single)]) == 0
+    out = tmp_path / "ensemble"
+    cache = str(single) + ".cache"
+    assert main([*args, "--seeds", "3", "--workers", "2", "--cache", cache,
+                 "--out", str(out)]) == 0  # fmt: skip
+    assert "3 seeds (0..2)" in capsys.readouterr().out
+    first = np.array([float(r["pressure_N_per_mm"]) for r in _rows(out / "response.csv")])
+    alone = np.array([float(r["pressure_N_per_mm"]) for r in _rows(single / "response.csv")])
+    assert np.allclose(first, alone, rtol=1e-9, atol=1e-15)
+    seeds = [first] + [np.loadtxt(out / "seeds" / f"seed_{s}" / "response.txt", skiprows=1,
+                                  ndmin=2)[:, 3] for s in (1, 2)]  # fmt: skip
+    assert not np.allclose(seeds[1], seeds[0])  # independent starts
+    rows = _rows(out / "ensemble.csv")
+    height = 10.0  # mm, the default type I particle
+    mean = np.array([float(r["stress_kPa_mean"]) for r in rows]) * height / 1e3
+    error = np.array([float(r["stress_kPa_error"]) for r in rows]) * height / 1e3
+    assert np.allclose(mean, np.mean(seeds, axis=0), rtol=1e-6, atol=1e-12)
+    assert np.allclose(error, np.std(seeds, axis=0, ddof=1) / np.sqrt(3), rtol=1e-6,
+                       atol=1e-12)  # fmt: skip
+    assert (out / "ensemble.png").stat().st_size > 10_000

@@ -76,6 +76,16 @@ def add_args(p: argparse.ArgumentParser) -> None:
                    help="LAMMPS ranks (mpiexec -n N; default 1: in this process)")
     g.add_argument("--seed", type=number(low=0, integer=True), default=0,
                    help="the random positions' seed")  # fmt: skip
+    g.add_argument("--seeds", type=number(low=1, high=1000, integer=True), default=1,
+                   help="an ensemble: this many packings, seeds SEED, SEED+1, ..., run on "
+                   "Dask; ensemble.csv and ensemble.png give the means over seeds with "
+                   "their standard errors (default 1)")  # fmt: skip
+    g.add_argument("--workers", type=number(low=1, high=1024, integer=True), default=None,
+                   help="Dask workers of a local cluster for --seeds (default: one per "
+                   "core, at most one per seed)")  # fmt: skip
+    g.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="the Dask scheduler of a cluster for --seeds (e.g. "
+                   "tcp://10.0.0.5:8786; default a local cluster)")  # fmt: skip
     g.add_argument("--out", required=True, help="output folder")
     g.add_argument("--quiet", action="store_true", help="no table on stdout")
 
@@ -245,7 +255,7 @@ def run(args: argparse.Namespace) -> int:
     with reservation:
 
         def write(tmp: Path) -> None:
-            summary.update(_write(tmp, args, spec, law, packing, protocol, pressures))
+            summary.update(_write(tmp, args, spec, law, packing, protocol, pressures, phi[0]))
 
         try:
             out = reservation.publish(write)
@@ -255,19 +265,30 @@ def run(args: argparse.Namespace) -> int:
             return _fail(f"{exc}; nothing was written", EXIT_FAILED)
     if not args.quiet:
         print(summary["table"])
+        more = ", ensemble.csv, ensemble.png, seeds/" if int(args.seeds) > 1 else ""
         print(f"wrote {out}/ (response.csv, packing.csv, contacts.csv, packing.png, "
-              "compression.gif, in.packing, packing.data, contacts.table, law.json)")
+              f"compression.gif, in.packing, packing.data, contacts.table, law.json{more})")
     return EXIT_OK
 
 
-def _write(tmp: Path, args, spec, law, packing, protocol, pressures) -> dict:
+def _write(tmp: Path, args, spec, law, packing, protocol, pressures, start: float) -> dict:
     from ..output.files import write_table
     from ..output.folder import write_marker
     from ..packing.granular import read_response, read_state, run_inputs, write_inputs
     from ..version import __version__
 
-    write_inputs(tmp, packing, protocol)
-    run_inputs(tmp, mpi=int(args.mpi))
+    seeds = [int(args.seed) + k for k in range(int(args.seeds))]
+    if len(seeds) == 1:
+        write_inputs(tmp, packing, protocol)
+        run_inputs(tmp, mpi=int(args.mpi))
+    else:
+        from ..packing.ensemble import run_ensemble, write_files
+
+        ran = run_ensemble(packing.kinds, packing.kind_of, start, seeds, protocol,
+                           int(args.mpi), args.scheduler, args.workers)  # fmt: skip
+        write_files(tmp, ran[seeds[0]])  # the first seed is the packing shown
+        for seed in seeds[1:]:
+            write_files(tmp / "seeds" / f"seed_{seed}", ran[seed])
     response = read_response(tmp, protocol.shear)
     height = float(spec.height)
     write_table(tmp / "response.csv", {
@@ -304,6 +325,8 @@ def _write(tmp: Path, args, spec, law, packing, protocol, pressures) -> dict:
                        "inflate_to": args.inflate_to, "mpi": int(args.mpi), "seed": int(args.seed),
                        "pressures_kPa": sorted(set((pressures * 1e3).tolist()))})  # fmt: skip
     (tmp / "law_source.json").write_text(json.dumps(law.source, indent=1, default=str))
+    if len(seeds) > 1:
+        return {"table": _ensemble(tmp, seeds, protocol.shear, height)}
     lines = ["step  t     phi     p (N/mm)    stress (kPa)  B (kPa)    G (kPa)"]
     for k in range(len(response.phi)):
         lines.append(f"{k:4d}  {response.inflation[k]:4.2f}  {response.phi[k]:.4f}  "
@@ -312,3 +335,42 @@ def _write(tmp: Path, args, spec, law, packing, protocol, pressures) -> dict:
                      f"{response.bulk_modulus[k] / height * 1e3:9.4g}  "
                      f"{response.shear_modulus[k] / height * 1e3:9.4g}")  # fmt: skip
     return {"table": "\n".join(lines)}
+
+
+def _shown(value: float) -> str:
+    """A stress or modulus (kPa) as printed: round-off below 1e-9 kPa shown as 0."""
+    return "0" if abs(value) < 1e-9 else f"{value:.4g}"
+
+
+def _ensemble(tmp: Path, seeds: list[int], shear: float, height: float) -> str:
+    """ensemble.csv and ensemble.png from every seed's response; the table printed."""
+    from ..output.files import write_table
+    from ..packing.ensemble import ensemble_stats
+    from ..packing.granular import read_response
+    from ..packing.pictures import draw_ensemble
+
+    folders = [tmp] + [tmp / "seeds" / f"seed_{s}" for s in seeds[1:]]
+    stats = ensemble_stats([read_response(f, shear) for f in folders])
+    m, e = stats.mean, stats.error
+    kpa = 1e3 / height
+    write_table(tmp / "ensemble.csv", {
+        "step": np.arange(len(stats.inflation)), "inflation_t": stats.inflation,
+        "seeds": np.full(len(stats.inflation), stats.seeds),
+        "phi_mean": m["phi"], "phi_error": e["phi"],
+        "stress_kPa_mean": m["pressure_N_per_mm"] * kpa,
+        "stress_kPa_error": e["pressure_N_per_mm"] * kpa,
+        "bulk_modulus_kPa_mean": m["bulk_modulus_N_per_mm"] * kpa,
+        "bulk_modulus_kPa_error": e["bulk_modulus_N_per_mm"] * kpa,
+        "shear_modulus_kPa_mean": m["shear_modulus_N_per_mm"] * kpa,
+        "shear_modulus_kPa_error": e["shear_modulus_N_per_mm"] * kpa})  # fmt: skip
+    draw_ensemble(tmp / "ensemble.png", stats, height)
+    lines = [f"{stats.seeds} seeds ({seeds[0]}..{seeds[-1]}), mean +- standard error",
+             "step  t     phi              stress (kPa)         B (kPa)              "
+             "G (kPa)"]  # fmt: skip
+    for k in range(len(stats.inflation)):
+        lines.append(
+            f"{k:4d}  {stats.inflation[k]:4.2f}  {m['phi'][k]:.4f} +- {e['phi'][k]:.4f}  "
+            + "  ".join(f"{_shown(m[q][k] * kpa):>8s} +- {_shown(e[q][k] * kpa):<8s}"
+                        for q in ("pressure_N_per_mm", "bulk_modulus_N_per_mm",
+                                  "shear_modulus_N_per_mm")))  # fmt: skip
+    return "\n".join(lines)

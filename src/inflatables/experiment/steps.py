@@ -41,7 +41,7 @@ from .protocol import CompressionSweep, Inflated, PressureLimitError
 from .setup import ONE_PLATE_MIRRORED, Experiment
 
 
-def _extrapolate(history: list[tuple[float, np.ndarray]], s: float) -> np.ndarray:
+def extrapolate(history: list[tuple[float, np.ndarray]], s: float) -> np.ndarray:
     """Linear predictor from the last two (parameter, state) pairs at parameter ``s``."""
     if len(history) < 2:
         return history[-1][1]
@@ -100,7 +100,7 @@ class InflationStep:
                         x = res.x
                         return res
                 predicted = exp.solve.extrapolates and first and len(history) > 1
-                start = _extrapolate(history, target) if predicted else x
+                start = extrapolate(history, target) if predicted else x
                 res = free(energy, start, what, linear=linear, reuse_base=reuse,
                            predicted_from=x if predicted else None)  # fmt: skip
                 stats.add(res)
@@ -248,7 +248,7 @@ class CompressionStep:
                     warm = exp.warm.closed_at(pressure, step, x_inflated.shape)
                     tried.append(True)
                 predicted = plates.smooth and len(state.history) > 1
-                start = _extrapolate(state.history, target) if predicted else state.x
+                start = extrapolate(state.history, target) if predicted else state.x
                 if not predicted and exp.protocol.moving == "one":
                     # the particle starts where the plates' midplane has moved (as it does
                     # in the symmetric closure), not squeezed from one side

@@ -78,3 +78,32 @@ def animate(path: Path, packing, states, fps: int = 3) -> None:
     anim = FuncAnimation(fig, frame, frames=len(states), blit=False)
     anim.save(str(path), writer=PillowWriter(fps=fps))
     plt.close(fig)
+
+
+def draw_ensemble(path: Path, stats, height: float) -> None:
+    """``path`` (PNG): the ensemble's stress, B and G (kPa) per protocol step against the
+    mean area fraction, with standard-error bars (:class:`~.ensemble.EnsembleStats`)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    kpa = 1e3 / height
+    fig, axes = plt.subplots(1, 3, figsize=(12, 3.6))
+    phi = stats.mean["phi"]
+    for ax, (key, label) in zip(axes, (("pressure_N_per_mm", "stress p/H (kPa)"),
+                                       ("bulk_modulus_N_per_mm", "bulk modulus B (kPa)"),
+                                       ("shear_modulus_N_per_mm", "shear modulus G (kPa)")),
+                                strict=True):  # fmt: skip
+        inflating = stats.inflation > 0
+        for on, style, name in ((~inflating, "o-", "compression"),
+                                (inflating, "s--", "inflation")):  # fmt: skip
+            if on.any() and np.isfinite(stats.mean[key][on]).any():
+                ax.errorbar(phi[on], stats.mean[key][on] * kpa, yerr=stats.error[key][on] * kpa,
+                            fmt=style, ms=3, capsize=2, label=name)  # fmt: skip
+        ax.set(xlabel="area fraction phi (mean)", ylabel=label)
+        ax.legend(fontsize=7)
+    fig.suptitle(f"{stats.seeds} seeds: mean +- standard error", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -80,7 +80,7 @@ class FlatPlates:
 
     def points(self, x: np.ndarray) -> np.ndarray:
         """Positions (F, Q, 3) of the contact quadrature points."""
-        return _points(self.shape, self.faces, np.ascontiguousarray(x, dtype=float))
+        return face_points(self.shape, self.faces, np.ascontiguousarray(x, dtype=float))
 
     def _penetration(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """d (F, Q) >= 0 past the plate and the outward normal sign (+1 right, -1 left)."""
@@ -204,14 +204,14 @@ class FlatPlates:
 
     def value_and_gradient(self, x: np.ndarray) -> tuple[float, np.ndarray]:
         energy, gq, _ = self._terms(x, False)
-        return float(energy), _face_gradient(self.shape, self.faces, gq, self.n_nodes)
+        return float(energy), face_gradient(self.shape, self.faces, gq, self.n_nodes)
 
     def hessian(self, x: np.ndarray, definite: bool = False) -> BlockHessian:
         """Exact Hessian (the contact and friction energies are convex: always PSD)."""
         _, _, hq = self._terms(x, True)
         touched = np.flatnonzero(np.any(hq.reshape(len(self.faces), -1) != 0, axis=1))
         f = self.faces[touched]
-        blocks = _face_blocks(self.shape, touched, hq)
+        blocks = face_blocks(self.shape, touched, hq)
         n = f.shape[1]
         rows = np.repeat(f, n, axis=1).ravel()
         cols = np.tile(f, (1, n)).ravel()
@@ -253,12 +253,7 @@ def flat_plates(
     if not (mu >= 0):
         raise ValueError(f"mu = {mu!r}: the friction coefficient must be >= 0 (inf: sticking)")
     kt = normal_stiffness if tangential_stiffness is None else tangential_stiffness
-    faces = np.ascontiguousarray(mesh.outer_faces)
-    pts, wq = triangle_rule(4)
-    n, dn = triangle_shape(pts, faces.shape[1])
-    X = mesh.nodes[faces]
-    tangents = np.einsum("qak,fai->fqki", dn, X)
-    area = np.linalg.norm(np.cross(tangents[:, :, 0], tangents[:, :, 1]), axis=-1) * wq
+    faces, n, area = surface_quadrature(mesh)
     return FlatPlates(
         n_nodes=mesh.n_nodes, faces=faces, shape=n, weights=area,
         normal_stiffness=float(normal_stiffness), tangential_stiffness=float(kt), mu=float(mu),
@@ -266,11 +261,22 @@ def flat_plates(
     )  # fmt: skip
 
 
+def surface_quadrature(mesh: Mesh) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The contact points of ``mesh``'s outer surface: its faces (F, n), the shape
+    functions at the 6 points of each face (Q, n) and their reference areas (F, Q), mm^2."""
+    faces = np.ascontiguousarray(mesh.outer_faces)
+    pts, wq = triangle_rule(4)
+    n, dn = triangle_shape(pts, faces.shape[1])
+    tangents = np.einsum("qak,fai->fqki", dn, mesh.nodes[faces])
+    area = np.linalg.norm(np.cross(tangents[:, :, 0], tangents[:, :, 1]), axis=-1) * wq
+    return faces, n, area
+
+
 # -- kernels ------------------------------------------------------------------------------
 
 
 @numba.njit(cache=True)
-def _points(shape, faces, x):
+def face_points(shape, faces, x):
     """Positions (F, Q, 3) of the quadrature points: sum_a shape[q, a] x[faces[f, a]]."""
     n_f, n_q, n_a = faces.shape[0], shape.shape[0], shape.shape[1]
     p = np.zeros((n_f, n_q, 3))
@@ -336,7 +342,7 @@ def _contact_terms(p, w, right, left, mirrored, kn, kt, friction, anchors, tau_c
 
 
 @numba.njit(cache=True)
-def _face_gradient(shape, faces, gq, n_nodes):
+def face_gradient(shape, faces, gq, n_nodes):
     """The nodal gradient (N, 3) of per-point gradients gq (F, Q, 3)."""
     out = np.zeros((n_nodes, 3))
     for f in range(faces.shape[0]):
@@ -350,7 +356,7 @@ def _face_gradient(shape, faces, gq, n_nodes):
 
 
 @numba.njit(cache=True)
-def _face_blocks(shape, touched, hq):
+def face_blocks(shape, touched, hq):
     """Node blocks (T, n, n, 3, 3) of the faces ``touched``: sum_q N_a N_b hq[f, q]."""
     n_q, n_a = shape.shape
     out = np.zeros((touched.shape[0], n_a, n_a, 3, 3))
