@@ -255,7 +255,8 @@ def run_inputs(folder: Path, mpi: int = 1, timeout: float = 3600.0) -> None:
             os.chdir(folder)
             lmp.file("in.packing")
         except Exception as exc:
-            raise RuntimeError(f"LAMMPS failed on {folder / 'in.packing'}: {exc}") from None
+            raise RuntimeError(f"LAMMPS failed on {folder / 'in.packing'}: {exc}"
+                               f"{_explained(str(exc))}") from None  # fmt: skip
         finally:
             os.chdir(here)
             lmp.close()
@@ -265,8 +266,18 @@ def run_inputs(folder: Path, mpi: int = 1, timeout: float = 3600.0) -> None:
                            sys.executable, "-c", RUNNER, "in.packing"], cwd=folder,
                           capture_output=True, text=True, timeout=timeout)  # fmt: skip
     if done.returncode != 0:
-        raise RuntimeError(f"LAMMPS under mpiexec -n {mpi} failed: "
-                           f"{(done.stderr or done.stdout)[-1500:]}")  # fmt: skip
+        said = (done.stderr or done.stdout)[-1500:]
+        raise RuntimeError(f"LAMMPS under mpiexec -n {mpi} failed: {said}"
+                           f"{_explained(said)}")  # fmt: skip
+
+
+def _explained(said: str) -> str:
+    """What a LAMMPS error means for a packing, where we know."""
+    if "table inner cutoff" in said:
+        return ("; two particles overlap by more than the contact laws' table reaches (twice "
+                "their largest tabulated indentations): the packing is too dense for the "
+                "laws (allowed: a lower phi, or a smaller inflation at a fixed box)")
+    return ""
 
 
 @dataclass(frozen=True)

@@ -10,9 +10,9 @@ its cache). Each particle's contact law is the linear law of its own k(p) and R(
 compressed from phi = 0.84 to 0.88 in 4 steps, over ``SEEDS`` random starts on Dask
 (:mod:`inflatables.packing.ensemble`):
 
-- **uniform inflation**: every particle at each pressure; the bulk modulus B (phi dp /
-  dphi, centred at phi = 0.86) and the shear modulus G there, against the particle's
-  own k/k0;
+- **uniform inflation**: every particle at each pressure; the bulk modulus B = dp /
+  d ln(phi) (a line through the steps), the shear modulus G (the steps' mean) and the
+  stress at phi = 0.88, against the particle's own k/k0;
 - **patterns**: half of the particles at 1 psi and half at 0, as a stripe (x < L/2 of
   the random start) or a checkerboard (4 x 4 cells): B and G against the two uniform
   packings, the stiffness contrast inflation programs.
@@ -34,8 +34,8 @@ from .runner import Case
 
 #: Particles per packing, seeds per configuration (full, quick).
 N, SEEDS = (200, 40), (4, 2)
-#: The compression: phi from START to END in STEPS steps; B and G read at step MEASURED.
-START, END, STEPS, MEASURED = 0.84, 0.88, 4, 2
+#: The compression: phi from START to END in STEPS steps.
+START, END, STEPS = 0.84, 0.88, 4
 DISPERSITY = 1.4
 
 
@@ -61,7 +61,7 @@ def _patterns(n: int, seed: int) -> dict[str, np.ndarray]:
 def write_packing(run: StudyRun) -> StudyReport:
     from ..output.files import write_table
     from ..packing.contact_law import from_stiffness
-    from ..packing.ensemble import ensemble_stats, run_jobs, write_files
+    from ..packing.ensemble import run_jobs, write_files
     from ..packing.granular import Compress, read_response
     from ..packing.tables import Kind
 
@@ -102,17 +102,18 @@ def write_packing(run: StudyRun) -> StudyReport:
                "shear_modulus_kPa_error")  # fmt: skip
     rows: dict[str, list] = {k: [] for k in columns}
     for (design, name), rs in responses.items():
-        stats = ensemble_stats(rs)
         kpa = 1e3 / height[design]
         rows["design"].append(design)
         rows["configuration"].append(name)
-        rows["seeds"].append(stats.seeds)
-        rows["phi"].append(float(stats.mean["phi"][MEASURED]))
-        for key, col in (("pressure_N_per_mm", "stress_kPa"),
-                         ("bulk_modulus_N_per_mm", "bulk_modulus_kPa"),
-                         ("shear_modulus_N_per_mm", "shear_modulus_kPa")):  # fmt: skip
-            rows[col].append(float(stats.mean[key][MEASURED]) * kpa)
-            rows[col + "_error"].append(float(stats.error[key][MEASURED]) * kpa)
+        rows["seeds"].append(len(rs))
+        rows["phi"].append(float(np.mean([r.phi[-1] for r in rs])))
+        per_seed = {"stress_kPa": [r.pressure[-1] * kpa for r in rs],
+                    "bulk_modulus_kPa": [_bulk(r) * kpa for r in rs],
+                    "shear_modulus_kPa": [float(np.mean(r.shear_modulus)) * kpa for r in rs]}
+        for col, values in per_seed.items():
+            rows[col].append(float(np.mean(values)))
+            rows[col + "_error"].append(float(np.std(values, ddof=1) / np.sqrt(len(values)))
+                                        if len(values) > 1 else float("nan"))  # fmt: skip
     write_table(run.folder / "packing_moduli.csv", rows)
     figures = _figures(run, rows)
     text = [f"{'design':8s} {'configuration':20s} {'B (kPa)':>16s} {'G (kPa)':>16s}"]
@@ -121,18 +122,25 @@ def write_packing(run: StudyRun) -> StudyReport:
         g, ge = rows["shear_modulus_kPa"][i], rows["shear_modulus_kPa_error"][i]
         text.append(f"{rows['design'][i]:8s} {rows['configuration'][i]:20s} "
                     f"{b:8.3g} +- {be:<6.2g} {g:8.3g} +- {ge:<6.2g}")  # fmt: skip
-    at = START + (END - START) * MEASURED / STEPS
     sections = [
         Section("Packings of the particles", (
             f"{n} particles per packing (50:50 with the particle scaled by {DISPERSITY}), "
             f"compressed from phi = {START} to {END} in {STEPS} steps on LAMMPS, {seeds} "
-            f"seeds per configuration; B and G at phi = {at:.2f}"
-            " (mean +- standard error over seeds). Each particle's contact law is the linear "
-            "law of its own k(p), R(p) (f = 2 k delta)."),
+            f"seeds per configuration. B = dp / d ln(phi), the slope of a line through "
+            "the steps, G the mean of the steps' shear moduli, the stress at the last step "
+            f"(phi = {END}); mean +- standard error over seeds. Each particle's contact law "
+            "is the linear law of its own k(p), R(p) (f = 2 k delta)."),
             tables=[("packing_moduli.csv", rows)]),
         Section("Figures", figures=figures),
     ]  # fmt: skip
     return StudyReport(sections, "\n".join(text))
+
+
+def _bulk(response) -> float:
+    """B (N/mm) of one seed's compression: the slope of the 2d pressure against ln(phi),
+    a least-squares line through every step (steady where a finite difference between
+    two steps would carry each rearrangement)."""
+    return float(np.polyfit(np.log(response.phi), response.pressure, 1)[0])
 
 
 def _figures(run: StudyRun, rows: dict) -> list:
@@ -145,6 +153,7 @@ def _figures(run: StudyRun, rows: dict) -> list:
     config = np.array(rows["configuration"])
     b, be = np.array(rows["bulk_modulus_kPa"]), np.array(rows["bulk_modulus_kPa_error"])
     g, ge = np.array(rows["shear_modulus_kPa"]), np.array(rows["shear_modulus_kPa_error"])
+    st, se = np.array(rows["stress_kPa"]), np.array(rows["stress_kPa_error"])
     fig, ax = plt.subplots(figsize=(5.5, 4))
     for k, (case, result) in enumerate(run.ok):
         t = result.table
@@ -153,6 +162,8 @@ def _figures(run: StudyRun, rows: dict) -> list:
         p = np.asarray(t["pressure_kPa"], dtype=float)
         ax.errorbar(p, b[on] / b[on][0], yerr=be[on] / b[on][0], fmt="o-", color=f"C{k}",
                     capsize=2, label=f"{case.label}: packing B / B(0)")  # fmt: skip
+        ax.errorbar(p, st[on] / st[on][0], yerr=se[on] / st[on][0], fmt="s:", color=f"C{k}",
+                    capsize=2, label=f"{case.label}: stress at phi = {END} / at 0")  # fmt: skip
         ax.plot(p, t["k_over_k0"], "--", color=f"C{k}", label=f"{case.label}: particle k / k0")
     ax.set(xlabel="inflation pressure, every particle (kPa)", ylabel="ratio to p = 0",
            title="Bulk modulus against uniform inflation")  # fmt: skip
