@@ -59,7 +59,7 @@ def test_a_compressed_packing_jams_and_writes_its_files(tmp_path, capsys):
 def test_bad_packing_input_is_refused_naming_the_option(tmp_path, capsys):
     pattern = tmp_path / "pattern.csv"
     pattern.write_text("particle,pressure_kPa\n0,1\n")
-    for bad, flag in ((["--phi", "0.9:0.8"], "--phi"), (["--friction", "0.3"], "--friction"),
+    for bad, flag in ((["--phi", "0.9:0.8"], "--phi"), (["--friction", "11"], "--friction"),
                       (["--pattern", str(pattern)], "--pattern"),
                       (["--pressures", "0,1psi"], "--pressures"),
                       (["--inflate-to", "1psi"], "--inflate-to"),
@@ -125,3 +125,28 @@ def test_an_ensemble_over_seeds_on_dask_gives_means_and_standard_errors(tmp_path
     assert np.allclose(error, np.std(seeds, axis=0, ddof=1) / np.sqrt(3), rtol=1e-6,
                        atol=1e-12)  # fmt: skip
     assert (out / "ensemble.png").stat().st_size > 10_000
+
+
+@pytest.mark.slow
+@needs_lammps
+def test_friction_jams_a_packing_looser_and_stiffer(tmp_path):
+    """The same 40 particles (springs law, 0.5 psi) compressed from phi 0.80 to 0.88 with
+    mu = 0 and mu = 0.5 (granular Hooke contacts of the law's linear fit, damped
+    dynamics): frictional discs jam at a lower area fraction (2d bidisperse: phi_J from
+    0.84 down towards 0.78 as mu grows; Papanikolaou, O'Hern, Shattuck, PRL 110, 198002,
+    2013), so at every step they carry at least the frictionless pressure, and resist
+    shear."""
+    args = ["packing", "--n", "40", "--pressures", "0.5psi", "--steps", "4", "--quiet"]
+    assert main([*args, "--out", str(tmp_path / "mu0")]) == 0
+    cache = str(tmp_path / "mu0") + ".cache"
+    assert main([*args, "--friction", "0.5", "--cache", cache,
+                 "--out", str(tmp_path / "mu05")]) == 0  # fmt: skip
+    rows = {mu: _rows(tmp_path / mu / "response.csv") for mu in ("mu0", "mu05")}
+    p = {mu: np.array([float(r["pressure_N_per_mm"]) for r in rows[mu]]) for mu in rows}
+    g = {mu: np.array([float(r["shear_modulus_N_per_mm"]) for r in rows[mu]]) for mu in rows}
+    first = {mu: int(np.argmax(p[mu] > 1e-9)) for mu in p}
+    assert first["mu05"] < first["mu0"]  # jammed at a lower phi
+    assert np.all(p["mu05"][1:] >= p["mu0"][1:])
+    assert np.all(g["mu05"][first["mu05"]:] > 0)
+    script = (tmp_path / "mu05" / "in.packing").read_text()
+    assert "pair_style granular" in script and "tangential linear_history" in script

@@ -55,8 +55,10 @@ def add_args(p: argparse.ArgumentParser) -> None:
     g.add_argument("--pattern", default=None, metavar="FILE",
                    help="a CSV with a pressure per particle: columns particle (0..N-1) and "
                    "pressure_kPa")  # fmt: skip
-    g.add_argument("--friction", type=number(low=0.0), default=0.0,
-                   help="contact friction mu (only 0, frictionless, so far)")  # fmt: skip
+    g.add_argument("--friction", type=number(low=0.0, high=10.0), default=0.0,
+                   help="Coulomb friction mu between particles (default 0: FIRE on the "
+                   "tabulated laws; > 0: LAMMPS' granular Hooke contacts of each law's "
+                   "linear fit, relaxed by damped dynamics)")  # fmt: skip
     g.add_argument("--protocol", choices=PROTOCOLS, default="compress",
                    help="compress: from START to END; inflate: compress to END, then take "
                    "the particles to --inflate-to or --inflate-pattern at that box; jam: "
@@ -199,9 +201,6 @@ def run(args: argparse.Namespace) -> int:
 
     try:
         spec = particle_from_args(args)
-        if args.friction != 0:
-            raise ValueError(f"--friction {args.friction:g}: allowed 0 (frictionless contact "
-                             "laws only, so far)")  # fmt: skip
         model = _model(args, spec)
         pressures = _pressures(args, int(args.n))
         phi = _phi(args.phi, args.protocol)
@@ -230,6 +229,10 @@ def run(args: argparse.Namespace) -> int:
         law = law_for(spec, model, levels, args.mesh_size, cache)
     except Exception as exc:  # a run that did not converge is not a contact law
         return _fail(f"the particle model did not give a contact law: {exc}", EXIT_FAILED)
+    if args.friction > 0:  # the granular pair style is Hooke's: the law's linear fit
+        from ..packing.contact_law import linearised
+
+        law = linearised(law)
     scales = np.where(np.arange(args.n) % 2 == 0, 1.0, float(args.dispersity))
     kinds: list[Kind] = []
     kind_of = np.zeros(args.n, dtype=int)
@@ -242,14 +245,14 @@ def run(args: argparse.Namespace) -> int:
         kind_of[i] = key
     protocol: Compress | Inflate
     if args.protocol == "compress":
-        protocol = Compress(phi[0], phi[1], int(args.steps or 10))
+        protocol = Compress(phi[0], phi[1], int(args.steps or 10), friction=args.friction)
     elif after is None:
         raise AssertionError("inflate and jam have their pressures after")
     elif args.protocol == "inflate":
         protocol = Inflate(phi[1], after, stages, start=phi[0],
-                           compress_steps=int(args.steps or 5))  # fmt: skip
+                           compress_steps=int(args.steps or 5), friction=args.friction)  # fmt: skip
     else:
-        protocol = jam(phi[0], float(after[0]), int(args.n), stages)
+        protocol = jam(phi[0], float(after[0]), int(args.n), stages, friction=args.friction)
     packing = random_packing(kinds, kind_of, phi[0], int(args.seed))
     summary: dict = {}
     with reservation:
@@ -323,6 +326,7 @@ def _write(tmp: Path, args, spec, law, packing, protocol, pressures, start: floa
                        "dispersity": float(args.dispersity), "protocol": args.protocol,
                        "phi": args.phi, "steps": args.steps, "stages": args.stages,
                        "inflate_to": args.inflate_to, "mpi": int(args.mpi), "seed": int(args.seed),
+                       "seeds": int(args.seeds), "friction": float(args.friction),
                        "pressures_kPa": sorted(set((pressures * 1e3).tolist()))})  # fmt: skip
     (tmp / "law_source.json").write_text(json.dumps(law.source, indent=1, default=str))
     if len(seeds) > 1:

@@ -135,6 +135,16 @@ def from_stiffness(pressures, stiffness, radius, max_indentation: float) -> Cont
                       {"rule": "measured k(p), R(p): f = 2 k delta"})  # fmt: skip
 
 
+def linearised(law: ContactLaw) -> ContactLaw:
+    """The linear law f = 2 k(p) delta of ``law``'s plate stiffness k(p) at each of its
+    pressures (:meth:`ContactLaw.stiffness_at`), on the same indentations."""
+    k = np.array([law.stiffness_at(p) for p in law.pressures])
+    d = law.indentation
+    return ContactLaw(law.pressures, law.radius, d, 2.0 * k[:, None] * d[None, :],
+                      {**law.source, "linearised": "f = 2 k delta, k the least-squares "
+                       "plate stiffness of the law"})  # fmt: skip
+
+
 def in_series(law_i: ContactLaw, p_i: float, law_j: ContactLaw, p_j: float,
               overlaps) -> np.ndarray:  # fmt: skip
     """The force (N) between particles i and j (pressures p_i, p_j, MPa) at total

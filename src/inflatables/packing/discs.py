@@ -103,9 +103,12 @@ def bidisperse(n: int, phi: float, ratio: float = 1.4, seed: int = 0) -> Discs:
     return Discs(rng.uniform(0.0, box, size=(n, 2)), d, box)
 
 
-def write_data(path: Path, discs: Discs, types=None, n_types: int | None = None) -> None:
+def write_data(path: Path, discs: Discs, types=None, n_types: int | None = None,
+               sphere: bool = False) -> None:  # fmt: skip
     """A LAMMPS data file (atom_style atomic, 2d; ``types`` one per disc, from 1, default
-    one type per diameter): the box as a prism (xy = tilt L) so that it can be sheared."""
+    one type per diameter): the box as a prism (xy = tilt L) so that it can be sheared.
+    ``sphere``: atom_style sphere (each disc's diameter, density 1) for the granular
+    pair styles."""
     sizes = np.unique(discs.diameters)
     if types is None:
         types = np.searchsorted(sizes, discs.diameters) + 1
@@ -120,8 +123,15 @@ def write_data(path: Path, discs: Discs, types=None, n_types: int | None = None)
     lines = [title, "",
              f"{discs.n} atoms", f"{n_types} atom types", "",
              f"0 {L:.16g} xlo xhi", f"0 {L:.16g} ylo yhi", "-0.5 0.5 zlo zhi",
-             f"{discs.tilt * L:.16g} 0 0 xy xz yz", "", "Masses", ""]  # fmt: skip
-    lines += [f"{k + 1} 1" for k in range(n_types)] + ["", "Atoms # atomic", ""]
-    lines += [f"{a + 1} {t} {p[0]:.16g} {p[1]:.16g} 0"
-              for a, (t, p) in enumerate(zip(types, discs.positions, strict=True))]  # fmt: skip
+             f"{discs.tilt * L:.16g} 0 0 xy xz yz", ""]  # fmt: skip
+    if sphere:
+        lines += ["Atoms # sphere", ""]
+        lines += [f"{a + 1} {t} {d:.16g} 1 {p[0]:.16g} {p[1]:.16g} 0"
+                  for a, (t, d, p) in enumerate(zip(types, discs.diameters, discs.positions,
+                                                    strict=True))]  # fmt: skip
+    else:
+        lines += ["Masses", ""] + [f"{k + 1} 1" for k in range(n_types)]
+        lines += ["", "Atoms # atomic", ""]
+        lines += [f"{a + 1} {t} {p[0]:.16g} {p[1]:.16g} 0"
+                  for a, (t, p) in enumerate(zip(types, discs.positions, strict=True))]  # fmt: skip
     Path(path).write_text("\n".join(lines) + "\n")

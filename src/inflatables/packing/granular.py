@@ -80,6 +80,7 @@ class Compress:
     shear: float = 1e-4
     force_tolerance: float = 1e-10  # N: FIRE's stop on the force vector's norm
     max_iterations: int = 100_000
+    friction: float = 0.0  # Coulomb mu between particles (> 0: damped dynamics, linear laws)
 
     def __post_init__(self) -> None:
         if not 0.3 < self.start < self.end < 1.0:
@@ -88,6 +89,7 @@ class Compress:
             raise ValueError(f"steps = {self.steps!r}: allowed 1 to 1000")
         if not 0 < self.shear < 0.01:
             raise ValueError(f"shear = {self.shear!r}: allowed 0 < shear < 0.01")
+        _check_friction(self.friction)
 
 
 @dataclass(frozen=True)
@@ -106,6 +108,7 @@ class Inflate:
     shear: float = 1e-4
     force_tolerance: float = 1e-10
     max_iterations: int = 100_000
+    friction: float = 0.0
 
     def __post_init__(self) -> None:
         if not 0.3 < self.phi < 1.0:
@@ -116,6 +119,55 @@ class Inflate:
             raise ValueError(f"stages = {self.stages!r}: allowed 1 to 100")
         if not np.all(np.asarray(self.after) >= 0):
             raise ValueError("after: pressures >= 0 MPa")
+        _check_friction(self.friction)
+
+
+def _check_friction(mu: float) -> None:
+    if not (np.isfinite(mu) and 0 <= mu <= 10):
+        raise ValueError(f"friction = {mu!r}: allowed 0 <= mu <= 10")
+
+
+#: Frictional packings relax by damped dynamics (LAMMPS' minimisers need an energy, and
+#: Coulomb friction has none) until the kinetic energy per particle is below RELAXED_KE
+#: (N mm, with unit masses), in chunks of RELAX_CHUNK steps, at most RELAX_CHUNKS of them;
+#: a relaxation that does not settle stops the run with an error.
+RELAXED_KE, RELAX_CHUNK, RELAX_CHUNKS = 1e-16, 1000, 500
+
+
+def contact_stiffness(kind: Kind) -> float:
+    """A kind's linear contact stiffness 2 k (N/mm, f = 2 k delta) at its pressure; a
+    ValueError if its law is not linear (the granular pair style is Hooke's)."""
+    law = kind.scaled_law()
+    d = law.indentation
+    f = law.force_at(d, kind.pressure)
+    c = float(f[-1] / d[-1])
+    if not np.allclose(f, c * d, rtol=1e-9, atol=1e-12 * max(abs(c), 1e-300)):
+        raise ValueError("friction needs linear contact laws f = 2 k delta (LAMMPS' granular "
+                         "pair style is Hooke's): use the law's linear fit "
+                         "(contact_law.linearised)")  # fmt: skip
+    return c
+
+
+def _frictional(kinds: list[Kind], mu: float) -> tuple[list[str], list[str]]:
+    """The granular pair style of ``kinds`` (Hooke normal springs of the two contacts in
+    series, a tangential spring as stiff, Coulomb ``mu``; each kind's diameter 2 R) and
+    the damped dynamics that relax it: (pair lines, dynamics lines)."""
+    c = [contact_stiffness(k) for k in kinds]
+    lines = ["pair_style granular",
+             *[f"set type {i + 1} diameter {2 * k.radius:.12g}" for i, k in enumerate(kinds)],
+             "set group all mass 1.0"]
+    top = 0.0
+    for i in range(len(kinds)):
+        for j in range(i, len(kinds)):
+            k = c[i] * c[j] / (c[i] + c[j])
+            top = max(top, k)
+            lines.append(f"pair_coeff {i + 1} {j + 1} hooke {k:.12g} 0.0 tangential "
+                         f"linear_history {k:.12g} 1.0 {mu:.12g}")  # fmt: skip
+    period = 2 * np.pi * np.sqrt(0.5 / top)  # a pair of unit masses on the stiffest spring
+    dynamics = ["comm_modify vel yes", "unfix flat", "fix move all nve/sphere disc",
+                f"fix drag all viscous {0.5 * np.sqrt(top):.6g}", "fix flat all enforce2d",
+                f"timestep {period / 50:.6g}"]  # fmt: skip
+    return lines, dynamics
 
 
 def jam(phi: float, end_pressure: float, n: int, stages: int = 10, **options) -> Inflate:
@@ -160,44 +212,63 @@ def write_inputs(folder: Path, packing: Packing, protocol: Compress | Inflate,
     else:
         first = protocol.start
     start = packing.discs.scaled_to(first)
-    write_data(folder / "packing.data", start, types=kind_of + 1, n_types=len(kinds))
+    frictional = protocol.friction > 0
+    write_data(folder / "packing.data", start, types=kind_of + 1, n_types=len(kinds),
+               sphere=frictional)  # fmt: skip
     coeffs = write_pair_tables(folder / "contacts.table", kinds, points)
     radii = [k.radius for k in kinds]
     soft = [f"pair_coeff {a + 1} {b + 1} 1.0 {radii[a] + radii[b]:.12g}"
             for a in range(len(radii)) for b in range(a, len(radii))]  # fmt: skip
-    minimize = (f"minimize 0.0 {protocol.force_tolerance:.3g} {protocol.max_iterations} "
-                f"{10 * protocol.max_iterations}")  # fmt: skip
+    fire = (f"minimize 0.0 {protocol.force_tolerance:.3g} {protocol.max_iterations} "
+            f"{10 * protocol.max_iterations}")  # fmt: skip
+    relaxations = iter(range(1, 10**9))
+
+    def relax() -> str:
+        """FIRE, or (with friction) damped dynamics until the packing is at rest."""
+        if not frictional:
+            return fire
+        r = next(relaxations)
+        return "\n".join([
+            f"variable r{r} loop {RELAX_CHUNKS}", f"label relax_{r}", f"run {RELAX_CHUNK} post no",
+            f'if "$(ke) < {RELAXED_KE:.3g}" then "jump SELF rested_{r}"', f"next r{r}",
+            f"jump SELF relax_{r}",
+            f'print "not at rest after {RELAX_CHUNKS * RELAX_CHUNK} steps: kinetic energy $(ke)"',
+            'print "${packing_not_at_rest}"',  # an undefined variable: LAMMPS stops here
+            f"label rested_{r}", f"variable r{r} delete"])  # fmt: skip
     g = protocol.shear
     lines = [
         f"# inflatables packing: {'inflate' if inflating else 'compress'} (written by "
         "inflatables.packing.granular)",
         "# units: mm, N (LAMMPS lj style, dimensionless); 2d stress in N/mm",
-        "units lj", "dimension 2", "boundary p p p", "atom_style atomic",
+        "units lj", "dimension 2", "boundary p p p",
+        f"atom_style {'sphere' if frictional else 'atomic'}",
         "atom_modify map array", "read_data packing.data",
+        *(["set group all mass 1.0"] if frictional else []),
         "# random positions overlap deeply: relax them first with a soft harmonic repulsion",
         "pair_style harmonic/cut", *soft,
         f"neighbor {0.1 * float(start.diameters.min()):.6g} bin", "fix flat all enforce2d",
         "min_style fire", "timestep 0.01", "thermo 1000",
         f"minimize 0.0 1e-8 {protocol.max_iterations} {10 * protocol.max_iterations}",
         "# then the particles' own contact laws",
-        f"pair_style table linear {points}", *coeffs,
+        *(sum(_frictional(kinds, protocol.friction), []) if frictional
+          else [f"pair_style table linear {points}", *coeffs]),
         "neigh_modify every 1 delay 0 check yes",
         "compute stress all pressure NULL virial",
         "variable p equal c_stress", "variable sxy equal -c_stress[4]",
-        "thermo_style custom step pe c_stress c_stress[4]",
+        f"thermo_style custom step pe {'ke ' if frictional else ''}c_stress c_stress[4]",
         "print \"step t phi pressure_N_per_mm shear_stress_plus shear_stress_minus "
         "iterations\" file response.txt screen no",
     ]  # fmt: skip
 
     def measure(step: int, t: float, area: float) -> list[str]:
-        return [f"{minimize}", "variable it equal step", "variable p0 equal $p",
+        return [relax(), "variable it equal step", "variable p0 equal $p",
                 f"variable phi0 equal $({area:.12g}/(lx*ly))",
                 f"write_dump all custom state_{step}.txt id type x y modify sort id",
-                f"change_box all xy delta $({g:.6g}*lx) remap units box", minimize,
+                f"change_box all xy delta $({g:.6g}*lx) remap units box", relax(),
                 "variable sp equal ${sxy}",
-                f"change_box all xy delta $(-2*{g:.6g}*lx) remap units box", minimize,
+                f"change_box all xy delta $(-2*{g:.6g}*lx) remap units box", relax(),
                 "variable sm equal ${sxy}",
-                f"change_box all xy delta $({g:.6g}*lx) remap units box", minimize,
+                f"change_box all xy delta $({g:.6g}*lx) remap units box", relax(),
                 f"print \"{step} {t:.6g} ${{phi0}} ${{p0}} ${{sp}} ${{sm}} ${{it}}\" append "
                 "response.txt screen no"]  # fmt: skip
 
@@ -220,11 +291,13 @@ def write_inputs(folder: Path, packing: Packing, protocol: Compress | Inflate,
             t = s / protocol.stages
             stage, _ = _kinds_at(packing, before, after, t)
             table = folder / f"contacts_{s}.table"
-            files[f"table_{s}"] = table
+            if not frictional:
+                files[f"table_{s}"] = table
             stage_area = float(np.pi * sum(stage[k].radius ** 2 for k in kind_of))
             step += 1
             lines += [f"# step {step}: the pressures {100 * t:.0f}% of the way to after",
-                      *write_pair_tables(table, stage, points),
+                      *(_frictional(stage, protocol.friction)[0][1:] if frictional
+                        else write_pair_tables(table, stage, points)),
                       *measure(step, t, stage_area)]  # fmt: skip
     (folder / "in.packing").write_text("\n".join(lines) + "\n")
     return files
@@ -273,6 +346,10 @@ def run_inputs(folder: Path, mpi: int = 1, timeout: float = 3600.0) -> None:
 
 def _explained(said: str) -> str:
     """What a LAMMPS error means for a packing, where we know."""
+    if "packing_not_at_rest" in said:
+        return (f"; a frictional relaxation did not come to rest in {RELAX_CHUNKS * RELAX_CHUNK}"
+                " steps (kinetic energy per particle above "
+                f"{RELAXED_KE:g} N mm): no result (the log says how far it got)")
     if "table inner cutoff" in said:
         return ("; two particles overlap by more than the contact laws' table reaches (twice "
                 "their largest tabulated indentations): the packing is too dense for the "
