@@ -12,7 +12,8 @@ then :func:`~inflatables.packing.jamming.above_jamming` at dphi = 1e-4 ... 3e-2.
 exponents are fitted to the means over seeds (G is negative for some finite packings,
 unstable to shear as prepared: Dagois-Bohy et al., PRL 109, 095703, 2012; means are
 what O'Hern et al. report). ``--quick``: N = 256 and 6 seeds (about 1 min on 2 cores).
-Its last line is ``phi_J = X +- Y`` (mean and standard deviation over every packing).
+Its last line is ``phi_J = X +- Y`` (mean and standard deviation over every packing);
+the exponents' errors are bootstrap standard errors over the seeds.
 """
 
 from __future__ import annotations
@@ -48,20 +49,15 @@ def main() -> None:
             jammed = find_jamming(bidisperse(n, 0.80, 1.4, seed))
             phis.append(jammed.phi)
             responses.append(above_jamming(jammed, DPHIS))
-        # means over the packings jammed at each dphi (a relaxation near phi_J can
-        # rearrange one into an unjammed state: its own phi_J moved; counted apart)
-        held = np.array([[r.jammed for r in rs] for rs in responses])
-        mean = {key: np.array([np.mean([getattr(rs[k], key) for rs, h in
-                                        zip(responses, held[:, k], strict=True) if h])
-                               for k in range(len(DPHIS))])
-                for key in ("pressure", "bulk_modulus", "shear_modulus", "z")}  # fmt: skip
-        mean["held"] = held.sum(axis=0)
+        mean = _means(responses, np.arange(len(responses)))
         table[n] = {"phi": np.array(phis), **mean}
         every += phis
         fit = _fits(mean)
+        err = _bootstrap(responses)
         print(f"N = {n:5d}: phi_J = {np.mean(phis):.4f} +- {np.std(phis):.4f} over "
-              f"{len(phis)} seeds ({time.perf_counter() - t0:.0f} s); exponents p {fit['p']:.2f}"
-              f" (1), G/B {fit['G/B']:.2f} (0.5), z - 4 {fit['z']:.2f} (0.5)")  # fmt: skip
+              f"{len(phis)} seeds ({time.perf_counter() - t0:.0f} s); exponents p "
+              f"{fit['p']:.2f} +- {err['p']:.2f} (1), G/B {fit['G/B']:.2f} +- {err['G/B']:.2f} "
+              f"(0.5), z - 4 {fit['z']:.2f} +- {err['z']:.2f} (0.5)")  # fmt: skip
         print("  dphi      p          B        G        z      jammed (means over those)")
         for k, dphi in enumerate(DPHIS):
             print(f"  {dphi:.2e}  {mean['pressure'][k]:.3e}  {mean['bulk_modulus'][k]:.4f}  "
@@ -70,6 +66,34 @@ def main() -> None:
     _plot(table, Path(args.out))
     print(f"total {time.perf_counter() - started:.0f} s; plot {Path(args.out) / 'jamming.png'}")
     print(f"phi_J = {np.mean(every):.4f} +- {np.std(every):.4f}")
+
+
+def _means(responses: list, seeds: np.ndarray) -> dict:
+    """Means over the packings of ``seeds`` (indices, repeats allowed) jammed at each
+    dphi (a relaxation near phi_J can rearrange one into an unjammed state: its own
+    phi_J moved; counted apart in ``held``)."""
+    picked = [responses[s] for s in seeds]
+    held = np.array([[r.jammed for r in rs] for rs in picked])
+    out = {key: np.array([np.mean([getattr(rs[k], key) for rs, h in
+                                   zip(picked, held[:, k], strict=True) if h] or [np.nan])
+                          for k in range(len(DPHIS))])
+           for key in ("pressure", "bulk_modulus", "shear_modulus", "z")}  # fmt: skip
+    out["held"] = held.sum(axis=0)
+    return out
+
+
+def _bootstrap(responses: list, draws: int = 400) -> dict:
+    """The exponents' standard errors: their spread over ``draws`` resamplings of the
+    seeds with replacement."""
+    rng = np.random.default_rng(0)
+    fits = []
+    for _ in range(draws):
+        mean = _means(responses, rng.integers(0, len(responses), len(responses)))
+        g_over_b = mean["shear_modulus"] / mean["bulk_modulus"]
+        finite = all(np.all(np.isfinite(mean[k])) for k in ("pressure", "bulk_modulus", "z"))
+        if finite and np.sum(g_over_b > 0) >= 2:
+            fits.append(_fits(mean))
+    return {key: float(np.std([f[key] for f in fits])) for key in ("p", "G/B", "z")}
 
 
 def _fits(mean: dict) -> dict:

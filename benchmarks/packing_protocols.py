@@ -6,8 +6,8 @@ Type I particles (r/t = 0) with the linear law of a measured-like k(p), R(p) (0.
 N/mm, 10 mm at 0; 0.120 N/mm, 10.69 mm at 1 psi: our default model's), a 50:50 mixture
 with the particle scaled by 1.4, from random positions:
 
-- compress: phi 0.84 to 0.88 in 4 steps, B and G at each (5 relaxations with 3 shear
-  probes each);
+- compress: phi 0.84 to 0.88 in 4 steps (``--compress-steps``: 0.01 each), B and G at
+  each (a relaxation with 3 shear probes at each of the 5 fractions);
 - inflate: compressed from 0.78 to 0.80 in 2 steps at 0 psi, then every particle to 1
   psi in 2 stages (phi 0.91 at the end);
 - jam: the box at phi = 0.80 (at 0 psi), every particle to 1 psi in 4 stages.
@@ -36,6 +36,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", default="100,1000,10000")
     parser.add_argument("--ranks", default="1,2")
+    parser.add_argument("--compress-steps", type=int, default=4,
+                        help="compression steps of the compress protocol (default 4)")
     args = parser.parse_args()
     p1 = float(psi_to_kpa(1.0)) * 1e-3
     law = from_stiffness([0.0, p1], [0.146, 0.120], [10.0, 10.69], max_indentation=1.0)
@@ -44,7 +46,8 @@ def main() -> None:
         kinds = [Kind(law, 0.0, 1.0), Kind(law, 0.0, 1.4)]
         kind_of = np.arange(n) % 2
         packing = random_packing(kinds, kind_of, 0.84, seed=0)
-        protocols = {"compress": Compress(0.84, 0.88, 4),
+        protocols = {"compress": Compress(0.84, 0.84 + 0.01 * args.compress_steps,
+                                          args.compress_steps),
                      "inflate": Inflate(0.80, np.full(n, p1), 2, start=0.78, compress_steps=2),
                      "jam": jam(0.80, p1, n, 4)}  # fmt: skip
         for name, protocol in protocols.items():

@@ -52,6 +52,12 @@ class Discs:
     def separations(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Every pair (i < j) closer than the sum of their radii: (i, j, overlap
         delta_ij = (d_i + d_j) / 2 - r_ij > 0), under the periodic (sheared) box."""
+        i, j, delta, _ = self.contact_vectors()
+        return i, j, delta
+
+    def contact_vectors(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`separations` with each pair's centre-to-centre vector r_j - r_i (P, 2)
+        under the periodic (sheared) box."""
         x, d, L = self.positions, self.diameters, self.box
         i, j = np.triu_indices(self.n, 1)
         dr = x[j] - x[i]
@@ -63,7 +69,7 @@ class Discs:
         r = np.hypot(dr[:, 0], dr[:, 1])
         delta = 0.5 * (d[i] + d[j]) - r
         touch = delta > 0
-        return i[touch], j[touch], delta[touch]
+        return i[touch], j[touch], delta[touch], dr[touch]
 
     def contacts(self, rattlers: bool = False) -> tuple[np.ndarray, np.ndarray]:
         """The contact pairs (i, j), without those of rattlers unless ``rattlers``: a disc
