@@ -90,6 +90,16 @@ class EnsembleStats:
     error: dict[str, np.ndarray]
 
 
+def mean_and_error(values) -> tuple[np.ndarray, np.ndarray]:
+    """The mean over seeds (axis 0) and its standard error std / sqrt(n) (ddof 1; nan
+    with one seed)."""
+    values = np.asarray(values, dtype=float)
+    n = len(values)
+    error = (values.std(axis=0, ddof=1) / np.sqrt(n) if n > 1
+             else np.full(values.shape[1:], np.nan))  # fmt: skip
+    return values.mean(axis=0), error
+
+
 def ensemble_stats(responses: list[Response]) -> EnsembleStats:
     """Means and standard errors over the responses of one protocol's seeds."""
     if not responses:
@@ -103,9 +113,6 @@ def ensemble_stats(responses: list[Response]) -> EnsembleStats:
               "shear_modulus_N_per_mm": "shear_modulus"}  # fmt: skip
     mean, error = {}, {}
     for name, attr in fields.items():
-        values = np.array([getattr(r, attr) for r in responses])
-        mean[name] = values.mean(axis=0)
-        error[name] = (values.std(axis=0, ddof=1) / np.sqrt(n) if n > 1
-                       else np.full(values.shape[1], np.nan))  # fmt: skip
+        mean[name], error[name] = mean_and_error([getattr(r, attr) for r in responses])
     return EnsembleStats(n, responses[0].inflation, mean, error)
 

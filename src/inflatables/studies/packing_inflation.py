@@ -61,7 +61,7 @@ def _patterns(n: int, seed: int) -> dict[str, np.ndarray]:
 def write_packing(run: StudyRun) -> StudyReport:
     from ..output.files import write_table
     from ..packing.contact_law import from_stiffness
-    from ..packing.ensemble import run_jobs, write_files
+    from ..packing.ensemble import mean_and_error, run_jobs, write_files
     from ..packing.granular import Compress, read_response
     from ..packing.tables import Kind
 
@@ -76,18 +76,16 @@ def write_packing(run: StudyRun) -> StudyReport:
         law = from_stiffness(p, t["k_N_per_mm"], t["radius_mm"], max_indentation=1.0)
         kinds = tuple(Kind(law, float(v), float(s)) for v in p for s in (1.0, DISPERSITY))
 
-        def kind_of(inflated, p=p):
-            """Kind index per particle: pressure index (0 or the last) and scale."""
-            level = np.where(inflated, len(p) - 1, 0) if inflated.dtype == bool else inflated
-            return 2 * level + (scale != 1.0)
-
+        # each configuration: the pressure index of every particle, given the seed
+        top = len(p) - 1
         configs = [(f"uniform {v * 1e3:.3g} kPa", lambda s, i=i: np.full(n, i))
                    for i, v in enumerate(p)]  # fmt: skip
-        configs += [(name, lambda s, name=name: _patterns(n, s)[name])
+        configs += [(name, lambda s, name=name, top=top: np.where(_patterns(n, s)[name], top, 0))
                     for name in ("stripe", "checkerboard")]  # fmt: skip
-        for name, pick in configs:
+        for name, level in configs:
             for seed in range(seeds):
-                jobs.append((kinds, kind_of(pick(seed)), START, seed, protocol, 1))
+                kind_of = 2 * level(seed) + (scale != 1.0)  # kinds: (pressure, scale) pairs
+                jobs.append((kinds, kind_of, START, seed, protocol, 1))
                 labels.append((case.label, name, seed))
     files = run_jobs(jobs) if jobs else []
     responses: dict[tuple[str, str], list] = {}
@@ -111,9 +109,9 @@ def write_packing(run: StudyRun) -> StudyReport:
                     "bulk_modulus_kPa": [_bulk(r) * kpa for r in rs],
                     "shear_modulus_kPa": [float(np.mean(r.shear_modulus)) * kpa for r in rs]}
         for col, values in per_seed.items():
-            rows[col].append(float(np.mean(values)))
-            rows[col + "_error"].append(float(np.std(values, ddof=1) / np.sqrt(len(values)))
-                                        if len(values) > 1 else float("nan"))  # fmt: skip
+            mean, error = mean_and_error(values)
+            rows[col].append(float(mean))
+            rows[col + "_error"].append(float(error))
     write_table(run.folder / "packing_moduli.csv", rows)
     figures = _figures(run, rows)
     text = [f"{'design':8s} {'configuration':20s} {'B (kPa)':>16s} {'G (kPa)':>16s}"]
