@@ -61,6 +61,8 @@ def test_closure_beyond_the_particle_is_refused():
         ({"pressures": (0.0,), "closure": 2.0, "fit_closure": 3.0}, "fit_closure"),
         ({"pressures": (0.0,), "fit_closure": 1.0, "fit_max_strain": 0.05}, "give one"),
         ({"pressures": (0.0,), "moving": "top"}, "moving"),
+        ({"pressures": (0.0,), "contact_threshold": -0.1}, r"contact_threshold = -0.1 N"),
+        ({"pressures": (0.0,), "closure": 3.0, "contact_threshold": 0.1}, "give the fit window"),
     ],
 )
 def test_bad_protocol_options_are_named(kwargs, name):
@@ -313,3 +315,35 @@ def test_one_moving_plate_needs_both_plates_simulated(paper_particle):
     mesh = mesh_particle(paper_particle, 3.0, seed=0, order=2, symmetry="eighth")
     with pytest.raises(ValueError, match="moving = 'one'.*symmetry 'full'"):
         run_curve(paper_particle, ContinuumModel(), mesh, Protocol((0.0,), moving="one"))
+
+
+def test_a_contact_threshold_reads_k_from_where_the_force_reaches_it(paper_particle):
+    """The option moves only the fit: the same force curve, read from the threshold."""
+    from inflatables.experiment.analysis import fit_stiffness, fit_stiffness_after_threshold
+
+    p = (0.0, float(kpa_to_mpa(0.5 * PSI_IN_KPA)))
+    model = ContinuumModel()
+    coarse_mesh = mesh_particle(paper_particle, 3.0, 0, *model.mesh_options)
+    window = {"closure": 2.8, "fit_closure": 2.0}
+    plain = run_curve(paper_particle, model, coarse_mesh, Protocol(p, **window), jobs=1)
+    read = run_curve(paper_particle, model, coarse_mesh,
+                     Protocol(p, **window, contact_threshold=0.05), jobs=1)  # fmt: skip
+    for a, b in zip(plain.records, read.records, strict=True):
+        assert np.array_equal(a.forces, b.forces)
+        assert a.stiffness == fit_stiffness(a.closures, a.forces, 2.0)[0]
+        k, _, d0 = fit_stiffness_after_threshold(b.closures, b.forces, 2.0, 0.05)
+        assert b.stiffness == k and 0 < d0 < 0.8
+        assert b.stiffness > a.stiffness  # the soft first contact is skipped
+    with pytest.raises(ValueError, match="past the closure of 2.1 mm"):
+        run_curve(paper_particle, model, coarse_mesh,
+                  Protocol(p[:1], closure=2.1, fit_closure=2.0, contact_threshold=0.05), jobs=1)
+
+
+def test_the_contact_threshold_option_takes_newtons(tmp_path):
+    from inflatables.commands.options import force_newtons
+
+    assert force_newtons("100mN") == pytest.approx(0.1) and force_newtons("0.2N") == 0.2
+    assert force_newtons("0.3") == 0.3
+    code = main(["simulate", "--mesh-size", "3", "--pressures", "0", "--no-vtu",
+                 "--contact-threshold", "-1N", "--out", str(tmp_path / "bad")])  # fmt: skip
+    assert code != 0 and not (tmp_path / "bad").exists()

@@ -66,6 +66,24 @@ def positive(unit: str = "", what: str = ""):
     return number(unit, low=0.0, low_open=True, what=what)
 
 
+def force_newtons(text: str) -> float:
+    """An argparse type: a force >= 0 in N, with its unit (``0.1N``, ``100mN``; a bare
+    number is N)."""
+    t = text.strip()
+    scale, body = 1.0, t
+    if t.lower().endswith("mn"):
+        scale, body = 1e-3, t[:-2]
+    elif t.lower().endswith("n"):
+        body = t[:-1]
+    try:
+        value = float(body) * scale
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: not a force (e.g. 0.1N or 100mN)") from None
+    if not (math.isfinite(value) and value >= 0):
+        raise argparse.ArgumentTypeError(f"{text}: allowed range [0, inf) N")
+    return value
+
+
 #: Options that apply to one particle, model or contact only: option -> (scope, words).
 SCOPED = {
     "Ra_over_t": ("II", "--particle II"),
@@ -312,6 +330,15 @@ def add_model_args(p: argparse.ArgumentParser) -> None:
         help="fit window as closure / 2R (default: the whole closure)",
     )
     g.add_argument(
+        "--contact-threshold",
+        type=force_newtons,
+        default=None,
+        metavar="FORCE",
+        help="start the fit window where the force reaches FORCE (N or mN, e.g. 0.1N), as "
+        "a tester that detects contact by a threshold (default: at the true first contact; "
+        "needs --fit-closure-mm and a longer --closure-mm)",
+    )
+    g.add_argument(
         "--moving",
         choices=["both", "one"],
         default="both",
@@ -488,6 +515,7 @@ def model_from_args(args: argparse.Namespace, particle=None):
 #: Parameters whose names the library's messages start with -> the options that set them.
 TYPED = {"mesh_size": "--mesh-size", "fit_max_strain": "--fit-max-strain",
          "closure": "--closure-mm", "fit_closure": "--fit-closure-mm", "moving": "--moving",
+         "contact_threshold": "--contact-threshold",
          "max_strain": "--max-strain", "step": "--step", "trials": "--trials",
          "seed": "--seed", "force_tol": "--force-tol", "solver": "--solver"}  # fmt: skip
 

@@ -94,6 +94,7 @@ def run(args: argparse.Namespace) -> int:
             "fit_closure": args.fit_closure_mm,
             "fit_max_strain": args.fit_max_strain,
             "fit_through_origin": args.fit_through_origin,
+            "contact_threshold": args.contact_threshold,
             "moving": args.moving,
         }
         protocol = {k: v for k, v in protocol.items() if v is not None}

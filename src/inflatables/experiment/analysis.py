@@ -35,6 +35,79 @@ def fit_stiffness(
     return float(slope), float(intercept)
 
 
+#: Spacing (mm) of the dense resampling of a simulated force curve that a threshold fit
+#: uses (a testing machine records every few micrometres).
+THRESHOLD_SPACING = 0.005
+
+
+def threshold_start(displacement: np.ndarray, force: np.ndarray, threshold: float) -> float:
+    """The displacement (mm) where the force first reaches ``threshold`` (N), on the
+    monotone cubic (PCHIP) interpolant of the curve; ValueError if it never does."""
+    from scipy.interpolate import PchipInterpolator
+
+    d = np.asarray(displacement, dtype=float)
+    f = np.asarray(force, dtype=float)
+    reached = np.flatnonzero(f >= threshold)
+    if reached.size == 0:
+        raise ValueError(
+            f"contact_threshold = {threshold:g} N: the force reaches at most {f.max():.3g} N "
+            f"over the closure of {d[-1]:g} mm; allowed range [0, {f.max():.3g}) N, or a "
+            "longer closure"
+        )
+    j = int(reached[0])
+    if j == 0:
+        return float(d[0])
+    curve = PchipInterpolator(d, f)
+    fine = np.linspace(d[j - 1], d[j], 201)
+    values = curve(fine)
+    i = int(np.flatnonzero(values >= threshold)[0])
+    if i == 0:
+        return float(fine[0])
+    # linear between the two fine samples that bracket the threshold
+    w = (threshold - values[i - 1]) / (values[i] - values[i - 1])
+    return float(fine[i - 1] + w * (fine[i] - fine[i - 1]))
+
+
+def fit_stiffness_after_threshold(
+    displacement: np.ndarray,
+    force: np.ndarray,
+    window: float,
+    threshold: float,
+    through_origin: bool = False,
+) -> tuple[float, float, float]:
+    """k (N/mm) as a testing machine that starts its window at a force threshold reads it.
+
+    The window is ``[d0, d0 + window]`` (mm), d0 where the force first reaches
+    ``threshold`` (N, :func:`threshold_start`); k is the least-squares slope of the
+    curve's monotone cubic interpolant sampled every :data:`THRESHOLD_SPACING` mm over
+    it (as a dense record would be), with a free intercept unless ``through_origin``
+    (then through (d0, F(d0))). Returns ``(k, b, d0)``, b the intercept at d = d0 (N).
+    ValueError where the simulated closure ends before ``d0 + window``.
+    """
+    from scipy.interpolate import PchipInterpolator
+
+    d = np.asarray(displacement, dtype=float)
+    f = np.asarray(force, dtype=float)
+    if not (threshold >= 0):
+        raise ValueError(f"contact_threshold = {threshold!r} N: must be >= 0")
+    d0 = threshold_start(d, f, threshold)
+    end = d0 + window
+    if end > d[-1] + 1e-9:
+        raise ValueError(
+            f"contact_threshold = {threshold:g} N: the force reaches it at {d0:.3g} mm, so "
+            f"the {window:g} mm window ends at {end:.3g} mm, past the closure of {d[-1]:g} mm; "
+            f"set the closure to at least {end:.3g} mm (the fit window stays {window:g} mm)"
+        )
+    n = max(int(round(window / THRESHOLD_SPACING)), 2) + 1
+    s = np.linspace(d0, min(end, d[-1]), n)
+    g = PchipInterpolator(d, f)(s)
+    if through_origin:
+        u = s - d0
+        return float(u @ (g - g[0]) / (u @ u)), float(g[0]), d0
+    slope, intercept = np.polyfit(s - d0, g, 1)
+    return float(slope), float(intercept), d0
+
+
 def top_fraction_mean(values: np.ndarray, fraction: float = 0.01, weights=None) -> float:
     """Mean of the largest ``fraction`` of ``values``, each counted ``weights`` times.
 

@@ -20,7 +20,7 @@ from ..solvers import (
     SolverOptions,
 )
 from ..solvers.policies import SolverStats
-from .analysis import fit_stiffness, top_fraction_mean
+from .analysis import fit_stiffness, fit_stiffness_after_threshold, top_fraction_mean
 from .protocol import (
     CompressionSweep,
     Curve,
@@ -40,10 +40,14 @@ def record(exp: Experiment, inflated: Inflated, sweep: CompressionSweep,
     """k from the sweep's force-closure curve, and R, H, V and the strains at p (and the
     state at each closure with ``keep_states``)."""
     disp = np.r_[0.0, exp.closures]
-    k, b = fit_stiffness(
-        disp, sweep.forces, exp.protocol.fit_window(exp.particle.radius),
-        exp.protocol.fit_through_origin,
-    )  # fmt: skip
+    window = exp.protocol.fit_window(exp.particle.radius)
+    if exp.protocol.contact_threshold > 0:
+        k, b, _ = fit_stiffness_after_threshold(
+            disp, sweep.forces, window, exp.protocol.contact_threshold,
+            exp.protocol.fit_through_origin,
+        )  # fmt: skip
+    else:
+        k, b = fit_stiffness(disp, sweep.forces, window, exp.protocol.fit_through_origin)
     x = inflated.x
     radius, height = exp.built.size(x)
     strains = exp.built.strains(x)

@@ -71,6 +71,11 @@ class Protocol:
     fit_closure, fit_max_strain : the fit window in mm or as a fraction of 2R (at most
         the total closure; default: the whole closure).
     fit_through_origin : fit F = k d instead of F = k d + b.
+    contact_threshold : N; 0 (default) starts the fit window at the true first contact.
+        Above 0 the window starts where the force reaches it, as a testing machine that
+        detects contact by a force threshold does (issue 33's first hypothesis; the
+        closure must then exceed the fit window by the travel to reach the threshold:
+        :func:`~inflatables.experiment.analysis.fit_stiffness_after_threshold`).
     top_fraction : fraction of largest strains averaged for the "top 1%" (0.01).
     moving : ``"both"`` plates close symmetrically by half the closure each, or ``"one"``
         moves by the whole closure and the other stays, as in the materials tester.
@@ -87,6 +92,7 @@ class Protocol:
     fit_closure: float | None = None
     fit_max_strain: float | None = None
     fit_through_origin: bool = False
+    contact_threshold: float = 0.0
     top_fraction: float = 0.01
     moving: str = "both"
 
@@ -130,6 +136,16 @@ class Protocol:
                     f"fit_closure = {self.fit_closure!r} mm: allowed range (0, closure = "
                     f"{self.closure} mm]"
                 )
+        if not (np.isfinite(self.contact_threshold) and self.contact_threshold >= 0):
+            raise ValueError(
+                f"contact_threshold = {self.contact_threshold!r} N: allowed range [0, inf) N"
+            )
+        if self.contact_threshold > 0 and self.fit_closure is None and self.fit_max_strain is None:
+            raise ValueError(
+                f"contact_threshold = {self.contact_threshold:g} N: give the fit window "
+                "(fit_closure, e.g. 2 mm) and a longer closure (e.g. 3 mm): the window starts "
+                "where the force reaches the threshold and must end within the closure"
+            )
         if not (0 < self.top_fraction <= 1):
             raise ValueError(f"top_fraction = {self.top_fraction!r}: allowed range (0, 1]")
         if self.moving not in MOVING:
@@ -185,6 +201,7 @@ class Protocol:
             "fit_closure_option_mm": self.fit_closure,
             "fit_max_strain_of_diameter": self.fit_max_strain,
             "fit_through_origin": self.fit_through_origin,
+            "contact_threshold_N": self.contact_threshold,
             "top_fraction": self.top_fraction,
             "moving": self.moving,
             "closures_mm": list(map(float, self.closures(radius))),
