@@ -347,3 +347,23 @@ def test_the_contact_threshold_option_takes_newtons(tmp_path):
     code = main(["simulate", "--mesh-size", "3", "--pressures", "0", "--no-vtu",
                  "--contact-threshold", "-1N", "--out", str(tmp_path / "bad")])  # fmt: skip
     assert code != 0 and not (tmp_path / "bad").exists()
+
+
+def test_a_stiffer_silicone_is_the_same_particle_at_a_scaled_pressure(paper_particle):
+    """Every modulus times s (the constants; K and the contact penalty follow E) at the
+    pressure s p: the same displacements, every force times s. The similarity that
+    ``benchmarks/contact_threshold.py`` reads a softer silicone from."""
+    import dataclasses
+
+    s = 1.5
+    base = ContinuumModel()
+    stiff = ContinuumModel(material=dataclasses.replace(
+        base.material, constants=tuple(s * c for c in base.material.constants)))  # fmt: skip
+    mesh = mesh_particle(paper_particle, 3.0, 0, *base.mesh_options)
+    p = float(kpa_to_mpa(0.4 * PSI_IN_KPA))
+    a = run_curve(paper_particle, base, mesh, Protocol((0.0, p)), jobs=1)
+    b = run_curve(paper_particle, stiff, mesh, Protocol((0.0, s * p)), jobs=1)
+    for ra, rb in zip(a.records, b.records, strict=True):
+        assert rb.radius == pytest.approx(ra.radius, rel=1e-8)
+        np.testing.assert_allclose(rb.forces, s * ra.forces, rtol=1e-6, atol=1e-9)
+        assert rb.stiffness == pytest.approx(s * ra.stiffness, rel=1e-6)
