@@ -47,6 +47,7 @@ from inflatables.experiment.curve import run_curve
 from inflatables.experiment.protocol import Protocol
 from inflatables.geometry.meshing import mesh_particle
 from inflatables.measured.authors import load_type_i, load_type_ii
+from inflatables.solvers import ConvergenceError
 from inflatables.studies.type_ii_paper import TYPE_II_LABELS, type_ii_particle
 from inflatables.units import kpa_to_mpa, mpa_to_kpa, psi_to_kpa
 
@@ -93,9 +94,19 @@ def simulate_one(job: tuple[dict, float, float, np.ndarray, float]) -> dict:
     mesh = mesh_particle(spec, h, 0, *model.mesh_options)
     pressures = tuple(float(kpa_to_mpa(p)) for p in psi_to_kpa(grid))
     start = time.perf_counter()
-    curve = run_curve(spec, model, mesh, Protocol(pressures, closure=closure, fit_closure=2.0),
-                      jobs=1, up_to_limit=True)  # fmt: skip
-    return {**part, "wall": wall, "seconds": time.perf_counter() - start,
+    shorter = [c for c in (4.0, 3.0, 2.5, 2.2) if c < closure]
+    while True:  # a particle that buckles at a long closure is closed less far
+        try:
+            curve = run_curve(spec, model, mesh,
+                              Protocol(pressures, closure=closure, fit_closure=2.0), jobs=1,
+                              up_to_limit=True)  # fmt: skip
+            break
+        except ConvergenceError as exc:
+            if not shorter:
+                return {**part, "wall": wall, "failed": str(exc)}
+            print(f"{part['name']}: {exc}; closing to {shorter[0]:g} mm instead", flush=True)
+            closure = shorter.pop(0)
+    return {**part, "wall": wall, "closure": closure, "seconds": time.perf_counter() - start,
             "pressures_kpa": [float(mpa_to_kpa(r.pressure)) for r in curve.records],
             "closures": [list(map(float, r.closures)) for r in curve.records],
             "forces": [list(map(float, r.forces)) for r in curve.records],
@@ -144,7 +155,9 @@ def errors(run: dict, scale: float, threshold: float) -> dict:
     measured = np.array(run["k_over_k0"])
     diff = m["k_over_k0"][1:] - measured[1:]
     out = {"rms": float(np.sqrt(np.mean(diff**2))), "bias": float(np.mean(diff)),
-           "k0": float(m["k0"] / run["k0"]) if run["k0"] else None, "dR": None}  # fmt: skip
+           "k0": float(m["k0"] / run["k0"]) if run["k0"] else None, "dR": None,
+           # whether k/k0 - 1 at the highest measured pressure has the measured sign
+           "sign": bool(np.sign(m["k_over_k0"][-1] - 1) == np.sign(measured[-1] - 1))}  # fmt: skip
     if run["radius_ratio"] is not None:
         measured_r = np.array(run["radius_ratio"])[1:]
         out["dR"] = float(np.mean(np.abs(m["radius_ratio"][1:] - measured_r)))
@@ -193,6 +206,12 @@ def main() -> None:
             runs = list(pool.map(simulate_one, jobs))
         if args.save:
             Path(args.save).write_text(json.dumps(runs))
+    failed = [run for run in runs if "failed" in run]
+    for run in failed:
+        print(f"{run['name']} (wall x{run['wall']:g}) left out: {run['failed']}")
+    if failed:
+        names_failed = {run["name"] for run in failed}
+        runs = [run for run in runs if run["name"] not in names_failed]
     for run in runs:
         run.setdefault("wall", 1.0)
         held = max(run["pressures_kpa"]) / float(psi_to_kpa(1.0))
@@ -252,7 +271,9 @@ def main() -> None:
               f"{np.mean([e['rms'] for e in typ1]):.3f}, k0 within "
               f"{max(abs(e['k0'] - 1) for e in typ1):.0%}; type II RMS "
               f"{np.mean([e['rms'] for e in typ2]):.3f}, |dR/R0| "
-              f"{np.mean([e['dR'] for e in typ2]):.4f}")  # fmt: skip
+              f"{np.mean([e['dR'] for e in typ2]):.4f}; sign of k/k0 - 1 at the last "
+              f"pressure right on {sum(e['sign'] for e in typ1 + typ2)} of "
+              f"{len(names)}")  # fmt: skip
 
 
 if __name__ == "__main__":
