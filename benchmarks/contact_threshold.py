@@ -224,31 +224,37 @@ def main() -> None:
     table = {(run["name"], run["wall"], s, t): errors(run, s, t)
              for run in runs for s in scales for t in thresholds}  # fmt: skip
 
-    def entry(n: str, w: float, s: float, t1: float, t2: float) -> dict:
-        """The errors of particle n with walls w, the material scale s and the threshold
-        of its type (t1 for type I, t2 for type II)."""
-        return table[n, w, s, t1 if n.startswith("I ") else t2]
+    def entry(n: str, w1: float, w2: float, s: float, t1: float, t2: float) -> dict:
+        """The errors of particle n with the walls and the threshold of its type (w1, t1
+        for type I, w2, t2 for type II) and the material scale s."""
+        one = n.startswith("I ")
+        return table[n, w1 if one else w2, s, t1 if one else t2]
 
-    def objective(names: list[str], w: float, s: float, t1: float, t2: float) -> float:
-        return float(np.mean([score(entry(n, w, s, t1, t2), weights) for n in names]))
+    def objective(names: list[str], *parameters: float) -> float:
+        return float(np.mean([score(entry(n, *parameters), weights) for n in names]))
 
     families = {
-        "neither": [(1.0, 1.0, 0.0, 0.0)],
-        "threshold": [(1.0, 1.0, t, t) for t in thresholds],
-        "threshold by type": [(1.0, 1.0, a, b) for a in thresholds for b in thresholds],
-        "softer": [(1.0, s, 0.0, 0.0) for s in scales],
-        "softer and threshold": [(1.0, s, t, t) for s in scales for t in thresholds],
+        "neither": [(1.0, 1.0, 1.0, 0.0, 0.0)],
+        "threshold": [(1.0, 1.0, 1.0, t, t) for t in thresholds],
+        "threshold by type": [(1.0, 1.0, 1.0, a, b) for a in thresholds for b in thresholds],
+        "softer": [(1.0, 1.0, s, 0.0, 0.0) for s in scales],
+        "softer and threshold": [(1.0, 1.0, s, t, t) for s in scales for t in thresholds],
     }
     if len(walls) > 1:
-        families["thinner walls"] = [(w, 1.0, 0.0, 0.0) for w in walls]
+        families["thinner walls"] = [(w, w, 1.0, 0.0, 0.0) for w in walls]
+        families["thinner walls by type"] = [(a, b, 1.0, 0.0, 0.0) for a in walls for b in walls]
         families["thinner walls and threshold by type"] = [
-            (w, 1.0, a, b) for w in walls for a in thresholds for b in thresholds]  # fmt: skip
+            (w, w, 1.0, a, b) for w in walls for a in thresholds for b in thresholds]  # fmt: skip
+        families["thinner walls and threshold, both by type"] = [
+            (wa, wb, 1.0, a, b) for wa in walls for wb in walls for a in thresholds
+            for b in thresholds]  # fmt: skip
     print(f"\nall ten, {args.mesh_size:g} mm mesh, closure {args.closure:g} mm: mean score "
           f"(RMS k/k0 + {weights[0]:g} |k0 - 1| + {weights[1]:g} |dR/R0|) by scale s (rows) "
           "and threshold F (N, columns)")  # fmt: skip
     print(f"{'s':>5s} " + " ".join(f"{t:>7g}" for t in thresholds))
     for s in scales:
-        print(f"{s:5g} " + " ".join(f"{objective(names, 1.0, s, t, t):7.3f}" for t in thresholds))
+        print(f"{s:5g} " + " ".join(f"{objective(names, 1.0, 1.0, s, t, t):7.3f}"
+                                    for t in thresholds))  # fmt: skip
     for family, grid_ in families.items():
         print(f"\nleave one particle out, {family}:")
         print(f"{'left out':10s} {'wall':>5s} {'s':>5s} {'F (N)':>6s} {'RMS k/k0':>8s} "
@@ -256,13 +262,13 @@ def main() -> None:
         scores, typ1, typ2 = [], [], []
         for n in names:
             others = [m for m in names if m != n]
-            w, s, t1, t2 = min(grid_, key=lambda st, others=others: objective(others, *st))
-            e = entry(n, w, s, t1, t2)
+            w1, w2, s, t1, t2 = min(grid_, key=lambda st, others=others: objective(others, *st))
+            e = entry(n, w1, w2, s, t1, t2)
             (typ1 if n.startswith("I ") else typ2).append(e)
             scores.append(score(e, weights))
             k0 = f"{e['k0']:6.3f}" if e["k0"] is not None else f"{'-':>6s}"
             dr = f"{e['dR']:8.4f}" if e["dR"] is not None else f"{'-':>8s}"
-            t = t1 if n.startswith("I ") else t2
+            t, w = (t1, w1) if n.startswith("I ") else (t2, w2)
             print(f"{n:10s} {w:5g} {s:5g} {t:6g} {e['rms']:8.3f} {e['bias']:+7.3f} {k0} {dr} "
                   f"{scores[-1]:6.3f}")  # fmt: skip
         rms = np.mean([e["rms"] for e in typ1 + typ2])
